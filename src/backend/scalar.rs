@@ -1,0 +1,85 @@
+//! The one-lane backend: the portable fallback, and the reference every other backend
+//! must match bit for bit (it is the same kernel, at `LANES = 1`).
+
+use crate::fmath;
+use crate::kernel::{self, Entry, Job};
+use crate::lanes::Simd;
+use crate::palette::JointMatrix;
+use crate::streams::{JointIndex, Weight};
+
+/// The scalar token: always available.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Scalar;
+
+impl Scalar {
+    /// Always `Some`: scalar code runs everywhere.
+    #[inline]
+    pub(crate) fn new() -> Option<Self> {
+        Some(Self)
+    }
+
+    /// Runs the kernel.
+    pub(crate) fn skin<J: JointIndex, W: Weight>(self, job: &mut Job<'_, J, W>) {
+        kernel::select(self, job);
+    }
+}
+
+impl Entry for Scalar {
+    fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool, const R: bool>(
+        self,
+        job: &mut Job<'_, J, W>,
+    ) {
+        kernel::run::<Self, J, W, K, N, T, R>(self, job);
+    }
+}
+
+impl Simd for Scalar {
+    const LANES: usize = 1;
+    type F = f32;
+    type M = [f32; 12];
+
+    #[inline(always)]
+    fn load(self, src: &[f32]) -> f32 {
+        src[0]
+    }
+    #[inline(always)]
+    fn store(self, v: f32, dst: &mut [f32]) {
+        dst[0] = v;
+    }
+    #[inline(always)]
+    fn add(self, a: f32, b: f32) -> f32 {
+        a + b
+    }
+    #[inline(always)]
+    fn mul(self, a: f32, b: f32) -> f32 {
+        a * b
+    }
+    #[inline(always)]
+    fn div(self, a: f32, b: f32) -> f32 {
+        a / b
+    }
+    #[inline(always)]
+    fn sqrt(self, a: f32) -> f32 {
+        fmath::sqrt(a)
+    }
+    #[inline(always)]
+    fn select_positive(self, test: f32, a: f32, b: f32) -> f32 {
+        if test > 0.0 { a } else { b }
+    }
+    #[inline(always)]
+    fn mat_load(self, m: &JointMatrix) -> [f32; 12] {
+        m.to_array()
+    }
+    #[inline(always)]
+    fn mat_scale(self, m: [f32; 12], w: f32) -> [f32; 12] {
+        m.map(|e| e * w)
+    }
+    #[inline(always)]
+    fn mat_add(self, a: [f32; 12], b: [f32; 12]) -> [f32; 12] {
+        core::array::from_fn(|e| a[e] + b[e])
+    }
+    #[inline(always)]
+    fn transpose(self, mut f: impl FnMut(usize) -> [f32; 12]) -> [f32; 12] {
+        f(0)
+    }
+}

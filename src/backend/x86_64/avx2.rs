@@ -1,0 +1,123 @@
+//! AVX2: 8 lanes. The blended matrix is rows 0–1 in one `__m256` and row 2 in a
+//! `__m128` (12 floats, no padding); a block's eight matrices are transposed with
+//! in-lane 4×4 unpacks and one cross-lane permute per output.
+
+use core::arch::x86_64::*;
+
+use crate::kernel::{Entry, Job};
+use crate::lanes::Simd;
+use crate::palette::JointMatrix;
+use crate::streams::{JointIndex, Weight};
+
+/// Proof that the CPU has AVX2.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Avx2(());
+
+super::token_entry!(Avx2, "avx2");
+
+/// In-lane 4×4 transposes of `[a, b, c, d]`: each 128-bit half is transposed on its own.
+#[inline(always)]
+fn transpose4x2(_proof: Avx2, a: __m256, b: __m256, c: __m256, d: __m256) -> [__m256; 4] {
+    // SAFETY: `_proof` is a token, which exists only when the CPU has AVX2.
+    unsafe {
+        let t0 = _mm256_unpacklo_ps(a, b);
+        let t1 = _mm256_unpackhi_ps(a, b);
+        let t2 = _mm256_unpacklo_ps(c, d);
+        let t3 = _mm256_unpackhi_ps(c, d);
+        let (t0, t1, t2, t3) =
+            (_mm256_castps_pd(t0), _mm256_castps_pd(t1), _mm256_castps_pd(t2), _mm256_castps_pd(t3));
+        [
+            _mm256_castpd_ps(_mm256_unpacklo_pd(t0, t2)),
+            _mm256_castpd_ps(_mm256_unpackhi_pd(t0, t2)),
+            _mm256_castpd_ps(_mm256_unpacklo_pd(t1, t3)),
+            _mm256_castpd_ps(_mm256_unpackhi_pd(t1, t3)),
+        ]
+    }
+}
+
+impl Simd for Avx2 {
+    const LANES: usize = 8;
+    type F = __m256;
+    type M = (__m256, __m128);
+
+    #[inline(always)]
+    fn load(self, src: &[f32]) -> __m256 {
+        let src = &src[..8];
+        // SAFETY: `src` has 8 floats; loadu has no alignment requirement; the token
+        // proves AVX.
+        unsafe { _mm256_loadu_ps(src.as_ptr()) }
+    }
+    #[inline(always)]
+    fn store(self, v: __m256, dst: &mut [f32]) {
+        let dst = &mut dst[..8];
+        // SAFETY: `dst` has room for 8 floats; storeu has no alignment requirement.
+        unsafe { _mm256_storeu_ps(dst.as_mut_ptr(), v) }
+    }
+    #[inline(always)]
+    fn add(self, a: __m256, b: __m256) -> __m256 {
+        // SAFETY: the token proves AVX2.
+        unsafe { _mm256_add_ps(a, b) }
+    }
+    #[inline(always)]
+    fn mul(self, a: __m256, b: __m256) -> __m256 {
+        // SAFETY: the token proves AVX2.
+        unsafe { _mm256_mul_ps(a, b) }
+    }
+    #[inline(always)]
+    fn div(self, a: __m256, b: __m256) -> __m256 {
+        // SAFETY: the token proves AVX2.
+        unsafe { _mm256_div_ps(a, b) }
+    }
+    #[inline(always)]
+    fn sqrt(self, a: __m256) -> __m256 {
+        // SAFETY: the token proves AVX2.
+        unsafe { _mm256_sqrt_ps(a) }
+    }
+    #[inline(always)]
+    fn select_positive(self, test: __m256, a: __m256, b: __m256) -> __m256 {
+        // SAFETY: the token proves AVX2.
+        unsafe {
+            let m = _mm256_cmp_ps::<_CMP_GT_OQ>(test, _mm256_setzero_ps());
+            _mm256_blendv_ps(b, a, m)
+        }
+    }
+    #[inline(always)]
+    fn mat_load(self, m: &JointMatrix) -> (__m256, __m128) {
+        let r = &m.rows;
+        // SAFETY: rows 0–1 are 8 contiguous floats (loadu: any alignment); row 2 is 4
+        // floats at a 16-byte aligned offset; the token proves AVX.
+        unsafe { (_mm256_loadu_ps(r[0].as_ptr()), _mm_load_ps(r[2].as_ptr())) }
+    }
+    #[inline(always)]
+    fn mat_scale(self, m: (__m256, __m128), w: f32) -> (__m256, __m128) {
+        // SAFETY: the token proves AVX2.
+        unsafe { (_mm256_mul_ps(m.0, _mm256_set1_ps(w)), _mm_mul_ps(m.1, _mm_set1_ps(w))) }
+    }
+    #[inline(always)]
+    fn mat_add(self, a: (__m256, __m128), b: (__m256, __m128)) -> (__m256, __m128) {
+        // SAFETY: the token proves AVX2.
+        unsafe { (_mm256_add_ps(a.0, b.0), _mm_add_ps(a.1, b.1)) }
+    }
+    #[inline(always)]
+    fn transpose(self, mut f: impl FnMut(usize) -> (__m256, __m128)) -> [__m256; 12] {
+        let m: [(__m256, __m128); 8] = core::array::from_fn(&mut f);
+        // Rows 0–1: vertex i is [row0 | row1]; transposing vertices 0–3 and 4–7 in lane
+        // gives [row0 col c | row1 col c] per group; a permute joins the groups.
+        let a = transpose4x2(self, m[0].0, m[1].0, m[2].0, m[3].0);
+        let b = transpose4x2(self, m[4].0, m[5].0, m[6].0, m[7].0);
+        // SAFETY: the token proves AVX2.
+        unsafe {
+            let r0: [__m256; 4] =
+                core::array::from_fn(|c| _mm256_permute2f128_ps::<0x20>(a[c], b[c]));
+            let r1: [__m256; 4] =
+                core::array::from_fn(|c| _mm256_permute2f128_ps::<0x31>(a[c], b[c]));
+            // Row 2: pair vertex i with vertex i + 4, then one in-lane transpose.
+            let p: [__m256; 4] = core::array::from_fn(|i| _mm256_set_m128(m[i + 4].1, m[i].1));
+            let r2 = transpose4x2(self, p[0], p[1], p[2], p[3]);
+            [
+                r0[0], r0[1], r0[2], r0[3], r1[0], r1[1], r1[2], r1[3], r2[0], r2[1], r2[2],
+                r2[3],
+            ]
+        }
+    }
+}

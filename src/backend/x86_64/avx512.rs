@@ -1,0 +1,125 @@
+//! AVX-512F: 16 lanes. The blended matrix is one `__m512` (12 floats and 4 zero lanes,
+//! filled by one masked load per influence); a block's sixteen matrices are transposed
+//! in two stages: in-lane 4×4 unpacks within groups of four vertices, then 128-bit
+//! block shuffles across the groups.
+
+use core::arch::x86_64::*;
+
+use crate::kernel::{Entry, Job};
+use crate::lanes::Simd;
+use crate::palette::JointMatrix;
+use crate::streams::{JointIndex, Weight};
+
+/// Proof that the CPU has AVX-512F.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Avx512(());
+
+super::token_entry!(Avx512, "avx512f");
+
+/// In-lane 4×4 transposes: every 128-bit block of the four inputs is transposed on its
+/// own, so block q of output c holds column c of row q for the four vertices.
+#[inline(always)]
+fn transpose4x4(_proof: Avx512, a: __m512, b: __m512, c: __m512, d: __m512) -> [__m512; 4] {
+    // SAFETY: `_proof` is a token, which exists only when the CPU has AVX-512F.
+    unsafe {
+        let t0 = _mm512_castps_pd(_mm512_unpacklo_ps(a, b));
+        let t1 = _mm512_castps_pd(_mm512_unpackhi_ps(a, b));
+        let t2 = _mm512_castps_pd(_mm512_unpacklo_ps(c, d));
+        let t3 = _mm512_castps_pd(_mm512_unpackhi_ps(c, d));
+        [
+            _mm512_castpd_ps(_mm512_unpacklo_pd(t0, t2)),
+            _mm512_castpd_ps(_mm512_unpackhi_pd(t0, t2)),
+            _mm512_castpd_ps(_mm512_unpacklo_pd(t1, t3)),
+            _mm512_castpd_ps(_mm512_unpackhi_pd(t1, t3)),
+        ]
+    }
+}
+
+impl Simd for Avx512 {
+    const LANES: usize = 16;
+    type F = __m512;
+    type M = __m512;
+
+    #[inline(always)]
+    fn load(self, src: &[f32]) -> __m512 {
+        let src = &src[..16];
+        // SAFETY: `src` has 16 floats; loadu has no alignment requirement; the token
+        // proves AVX-512F.
+        unsafe { _mm512_loadu_ps(src.as_ptr()) }
+    }
+    #[inline(always)]
+    fn store(self, v: __m512, dst: &mut [f32]) {
+        let dst = &mut dst[..16];
+        // SAFETY: `dst` has room for 16 floats; storeu has no alignment requirement.
+        unsafe { _mm512_storeu_ps(dst.as_mut_ptr(), v) }
+    }
+    #[inline(always)]
+    fn add(self, a: __m512, b: __m512) -> __m512 {
+        // SAFETY: the token proves AVX-512F.
+        unsafe { _mm512_add_ps(a, b) }
+    }
+    #[inline(always)]
+    fn mul(self, a: __m512, b: __m512) -> __m512 {
+        // SAFETY: the token proves AVX-512F.
+        unsafe { _mm512_mul_ps(a, b) }
+    }
+    #[inline(always)]
+    fn div(self, a: __m512, b: __m512) -> __m512 {
+        // SAFETY: the token proves AVX-512F.
+        unsafe { _mm512_div_ps(a, b) }
+    }
+    #[inline(always)]
+    fn sqrt(self, a: __m512) -> __m512 {
+        // SAFETY: the token proves AVX-512F.
+        unsafe { _mm512_sqrt_ps(a) }
+    }
+    #[inline(always)]
+    fn select_positive(self, test: __m512, a: __m512, b: __m512) -> __m512 {
+        // SAFETY: the token proves AVX-512F.
+        unsafe {
+            let m = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(test, _mm512_setzero_ps());
+            _mm512_mask_blend_ps(m, b, a)
+        }
+    }
+    #[inline(always)]
+    fn mat_load(self, m: &JointMatrix) -> __m512 {
+        // SAFETY: the mask selects the 12 floats (48 bytes) of `m`; masked-off lanes
+        // are not read and cannot fault. The token proves AVX-512F.
+        unsafe { _mm512_maskz_loadu_ps(0x0fff, m.rows[0].as_ptr()) }
+    }
+    #[inline(always)]
+    fn mat_scale(self, m: __m512, w: f32) -> __m512 {
+        // SAFETY: the token proves AVX-512F.
+        unsafe { _mm512_mul_ps(m, _mm512_set1_ps(w)) }
+    }
+    #[inline(always)]
+    fn mat_add(self, a: __m512, b: __m512) -> __m512 {
+        // SAFETY: the token proves AVX-512F.
+        unsafe { _mm512_add_ps(a, b) }
+    }
+    #[inline(always)]
+    fn transpose(self, mut f: impl FnMut(usize) -> __m512) -> [__m512; 12] {
+        let m: [__m512; 16] = core::array::from_fn(&mut f);
+        // Stage 1: g[grp][c] has, in 128-bit block q, column c of row q for the four
+        // vertices of group grp (block 3 is padding).
+        let g: [[__m512; 4]; 4] = core::array::from_fn(|grp| {
+            let v = &m[4 * grp..4 * grp + 4];
+            transpose4x4(self, v[0], v[1], v[2], v[3])
+        });
+        let mut out = [m[0]; 12];
+        // SAFETY: the token proves AVX-512F.
+        unsafe {
+            for c in 0..4 {
+                // Blocks (0, 1) of groups 0|1 and 2|3, then pick block 0 or 1 of each.
+                let lo01 = _mm512_shuffle_f32x4::<0b01_00_01_00>(g[0][c], g[1][c]);
+                let lo23 = _mm512_shuffle_f32x4::<0b01_00_01_00>(g[2][c], g[3][c]);
+                let hi01 = _mm512_shuffle_f32x4::<0b11_10_11_10>(g[0][c], g[1][c]);
+                let hi23 = _mm512_shuffle_f32x4::<0b11_10_11_10>(g[2][c], g[3][c]);
+                out[c] = _mm512_shuffle_f32x4::<0b10_00_10_00>(lo01, lo23);
+                out[4 + c] = _mm512_shuffle_f32x4::<0b11_01_11_01>(lo01, lo23);
+                out[8 + c] = _mm512_shuffle_f32x4::<0b10_00_10_00>(hi01, hi23);
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,75 @@
+//! x86_64 backends: SSE2 (4 lanes), AVX2 (8 lanes), AVX-512F (16 lanes).
+//!
+//! With `std`, availability is asked of the CPU (`is_x86_feature_detected!`); without
+//! it, only the target features the crate was compiled with count.
+
+mod avx2;
+mod avx512;
+mod sse2;
+
+pub(crate) use avx2::Avx2;
+pub(crate) use avx512::Avx512;
+pub(crate) use sse2::Sse2;
+
+/// Whether the CPU has a feature: run-time detection with `std`, compile time without.
+macro_rules! has_feature {
+    ($f:tt) => {{
+        #[cfg(feature = "std")]
+        {
+            std::is_x86_feature_detected!($f)
+        }
+        #[cfg(not(feature = "std"))]
+        {
+            cfg!(target_feature = $f)
+        }
+    }};
+}
+pub(crate) use has_feature;
+
+/// Implements [`crate::kernel::Entry`] and the `new`/`skin` shape for a token whose
+/// kernel entry point is `$entry` (a `#[target_feature]` function).
+macro_rules! token_entry {
+    ($token:ident, $f:tt) => {
+        impl $token {
+            /// The token, if the CPU has the instruction set.
+            #[inline]
+            pub(crate) fn new() -> Option<Self> {
+                if super::has_feature!($f) { Some(Self(())) } else { None }
+            }
+
+            /// Runs the kernel.
+            #[inline]
+            pub(crate) fn skin<J: JointIndex, W: Weight>(self, job: &mut Job<'_, J, W>) {
+                crate::kernel::select(self, job);
+            }
+        }
+
+        impl Entry for $token {
+            #[inline]
+            fn call<
+                J: JointIndex,
+                W: Weight,
+                const K: usize,
+                const N: bool,
+                const T: bool,
+                const R: bool,
+            >(
+                self,
+                job: &mut Job<'_, J, W>,
+            ) {
+                // SAFETY: a token exists only when `new` saw the instruction set (its
+                // field is private), so the CPU can run `entry`'s target features.
+                unsafe { entry::<J, W, K, N, T, R>(self, job) }
+            }
+        }
+
+        #[target_feature(enable = $f)]
+        fn entry<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool, const R: bool>(
+            s: $token,
+            job: &mut Job<'_, J, W>,
+        ) {
+            crate::kernel::run::<$token, J, W, K, N, T, R>(s, job);
+        }
+    };
+}
+pub(crate) use token_entry;

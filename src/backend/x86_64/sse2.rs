@@ -1,0 +1,102 @@
+//! SSE2: 4 lanes. The blended matrix is three `__m128` rows; a block's four matrices
+//! are transposed row by row with the classic 4×4 unpack transpose.
+
+use core::arch::x86_64::*;
+
+use crate::kernel::{Entry, Job};
+use crate::lanes::Simd;
+use crate::palette::JointMatrix;
+use crate::streams::{JointIndex, Weight};
+
+/// Proof that SSE2 is available (it is on every x86_64 CPU).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Sse2(());
+
+super::token_entry!(Sse2, "sse2");
+
+/// 4×4 transpose of `[a, b, c, d]` (rows) into columns.
+#[inline(always)]
+pub(super) fn transpose4(a: __m128, b: __m128, c: __m128, d: __m128) -> [__m128; 4] {
+    // SAFETY: SSE and SSE2 are part of the x86_64 baseline: every x86_64 CPU has them.
+    unsafe {
+        let t0 = _mm_unpacklo_ps(a, b); // a0 b0 a1 b1
+        let t1 = _mm_unpackhi_ps(a, b); // a2 b2 a3 b3
+        let t2 = _mm_unpacklo_ps(c, d); // c0 d0 c1 d1
+        let t3 = _mm_unpackhi_ps(c, d); // c2 d2 c3 d3
+        [_mm_movelh_ps(t0, t2), _mm_movehl_ps(t2, t0), _mm_movelh_ps(t1, t3), _mm_movehl_ps(t3, t1)]
+    }
+}
+
+impl Simd for Sse2 {
+    const LANES: usize = 4;
+    type F = __m128;
+    type M = [__m128; 3];
+
+    #[inline(always)]
+    fn load(self, src: &[f32]) -> __m128 {
+        let src = &src[..4];
+        // SAFETY: `src` has 4 floats; loadu has no alignment requirement.
+        unsafe { _mm_loadu_ps(src.as_ptr()) }
+    }
+    #[inline(always)]
+    fn store(self, v: __m128, dst: &mut [f32]) {
+        let dst = &mut dst[..4];
+        // SAFETY: `dst` has room for 4 floats; storeu has no alignment requirement.
+        unsafe { _mm_storeu_ps(dst.as_mut_ptr(), v) }
+    }
+    #[inline(always)]
+    fn add(self, a: __m128, b: __m128) -> __m128 {
+        // SAFETY: SSE2 is part of the x86_64 baseline.
+        unsafe { _mm_add_ps(a, b) }
+    }
+    #[inline(always)]
+    fn mul(self, a: __m128, b: __m128) -> __m128 {
+        // SAFETY: SSE2 is part of the x86_64 baseline.
+        unsafe { _mm_mul_ps(a, b) }
+    }
+    #[inline(always)]
+    fn div(self, a: __m128, b: __m128) -> __m128 {
+        // SAFETY: SSE2 is part of the x86_64 baseline.
+        unsafe { _mm_div_ps(a, b) }
+    }
+    #[inline(always)]
+    fn sqrt(self, a: __m128) -> __m128 {
+        // SAFETY: SSE2 is part of the x86_64 baseline.
+        unsafe { _mm_sqrt_ps(a) }
+    }
+    #[inline(always)]
+    fn select_positive(self, test: __m128, a: __m128, b: __m128) -> __m128 {
+        // SAFETY: SSE2 is part of the x86_64 baseline.
+        unsafe {
+            let m = _mm_cmpgt_ps(test, _mm_setzero_ps());
+            _mm_or_ps(_mm_and_ps(m, a), _mm_andnot_ps(m, b))
+        }
+    }
+    #[inline(always)]
+    fn mat_load(self, m: &JointMatrix) -> [__m128; 3] {
+        // SAFETY: each row is 4 floats at a 16-byte aligned address (JointMatrix is
+        // `align(16)` and rows sit at offsets 0, 16, 32).
+        m.rows.each_ref().map(|r| unsafe { _mm_load_ps(r.as_ptr()) })
+    }
+    #[inline(always)]
+    fn mat_scale(self, m: [__m128; 3], w: f32) -> [__m128; 3] {
+        // SAFETY: SSE2 is part of the x86_64 baseline.
+        unsafe {
+            let w = _mm_set1_ps(w);
+            m.map(|r| _mm_mul_ps(r, w))
+        }
+    }
+    #[inline(always)]
+    fn mat_add(self, a: [__m128; 3], b: [__m128; 3]) -> [__m128; 3] {
+        // SAFETY: SSE2 is part of the x86_64 baseline.
+        unsafe { [_mm_add_ps(a[0], b[0]), _mm_add_ps(a[1], b[1]), _mm_add_ps(a[2], b[2])] }
+    }
+    #[inline(always)]
+    fn transpose(self, mut f: impl FnMut(usize) -> [__m128; 3]) -> [__m128; 12] {
+        let m = [f(0), f(1), f(2), f(3)];
+        let [c0, c1, c2, c3] = transpose4(m[0][0], m[1][0], m[2][0], m[3][0]);
+        let [c4, c5, c6, c7] = transpose4(m[0][1], m[1][1], m[2][1], m[3][1]);
+        let [c8, c9, c10, c11] = transpose4(m[0][2], m[1][2], m[2][2], m[3][2]);
+        [c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11]
+    }
+}

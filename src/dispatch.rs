@@ -1,0 +1,417 @@
+//! The public skinning entry points: input validation, the [`Backend`] enum, and the
+//! choice of backend (detected once at run time with `std` on x86_64, fixed at compile
+//! time elsewhere).
+
+use crate::backend::scalar::Scalar;
+#[cfg(target_arch = "aarch64")]
+use crate::backend::neon;
+#[cfg(feature = "nightly")]
+use crate::backend::portable;
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+use crate::backend::simd128;
+#[cfg(target_arch = "x86_64")]
+use crate::backend::x86_64;
+use crate::error::{Error, Stream};
+use crate::kernel::Job;
+use crate::palette::JointMatrix;
+use crate::streams::{
+    Influences, JointIndex, MAX_INFLUENCES, Vec3Planes, Vec3PlanesMut, Vec4Planes, Vec4PlanesMut,
+    Weight,
+};
+
+/// The vertex streams to skin. Positions are always read; normals and tangents only
+/// when the matching output stream is given.
+#[derive(Clone, Copy, Debug)]
+pub struct SkinInput<'a> {
+    /// Bind-pose positions.
+    pub positions: Vec3Planes<'a>,
+    /// Bind-pose normals, if any.
+    pub normals: Option<Vec3Planes<'a>>,
+    /// Bind-pose tangents (xyz and handedness w), if any.
+    pub tangents: Option<Vec4Planes<'a>>,
+}
+
+impl<'a> SkinInput<'a> {
+    /// Positions only.
+    pub fn new(positions: Vec3Planes<'a>) -> Self {
+        Self { positions, normals: None, tangents: None }
+    }
+
+    /// Adds normals.
+    pub fn with_normals(mut self, normals: Vec3Planes<'a>) -> Self {
+        self.normals = Some(normals);
+        self
+    }
+
+    /// Adds tangents.
+    pub fn with_tangents(mut self, tangents: Vec4Planes<'a>) -> Self {
+        self.tangents = Some(tangents);
+        self
+    }
+}
+
+/// Where skinned streams go. A stream is skinned exactly when its output is given here;
+/// leaving normals or tangents out switches them off (and makes the call faster).
+#[derive(Debug)]
+pub struct SkinOutput<'a> {
+    /// Skinned positions.
+    pub positions: Vec3PlanesMut<'a>,
+    /// Skinned normals (needs input normals).
+    pub normals: Option<Vec3PlanesMut<'a>>,
+    /// Skinned tangents (needs input tangents; w is copied unchanged).
+    pub tangents: Option<Vec4PlanesMut<'a>>,
+}
+
+impl<'a> SkinOutput<'a> {
+    /// Positions only.
+    pub fn new(positions: Vec3PlanesMut<'a>) -> Self {
+        Self { positions, normals: None, tangents: None }
+    }
+
+    /// Adds normals.
+    pub fn with_normals(mut self, normals: Vec3PlanesMut<'a>) -> Self {
+        self.normals = Some(normals);
+        self
+    }
+
+    /// Adds tangents.
+    pub fn with_tangents(mut self, tangents: Vec4PlanesMut<'a>) -> Self {
+        self.tangents = Some(tangents);
+        self
+    }
+}
+
+/// Per-call options.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SkinOptions {
+    /// Rescale skinned normals and tangent xyz to unit length (step 5 of the arithmetic
+    /// contract). Off by default: blended rotations shorten normals slightly, and most
+    /// renderers normalise per pixel anyway.
+    pub renormalize: bool,
+}
+
+/// A skinning backend: one instruction set the kernel is compiled for.
+///
+/// Every variant exists on every target so code can name it; [`Backend::is_available`]
+/// tells whether it can run here. All backends produce bit-identical results (see the
+/// arithmetic contract in the crate docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Backend {
+    /// One vertex at a time, portable Rust. The reference.
+    Scalar,
+    /// x86_64 SSE2, 4 lanes.
+    Sse2,
+    /// x86_64 AVX2, 8 lanes.
+    Avx2,
+    /// x86_64 AVX-512 (F, VL, BW, DQ), 16 lanes.
+    Avx512,
+    /// aarch64 NEON, 4 lanes.
+    Neon,
+    /// wasm32 simd128, 4 lanes.
+    Simd128,
+    /// `core::simd` (nightly, `nightly` feature), 8 lanes.
+    Portable,
+}
+
+impl Backend {
+    /// Every backend, in no particular order of preference.
+    pub const ALL: [Backend; 7] = [
+        Backend::Scalar,
+        Backend::Sse2,
+        Backend::Avx2,
+        Backend::Avx512,
+        Backend::Neon,
+        Backend::Simd128,
+        Backend::Portable,
+    ];
+
+    /// A short lower-case name (`"avx2"`).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Backend::Scalar => "scalar",
+            Backend::Sse2 => "sse2",
+            Backend::Avx2 => "avx2",
+            Backend::Avx512 => "avx512",
+            Backend::Neon => "neon",
+            Backend::Simd128 => "simd128",
+            Backend::Portable => "portable",
+        }
+    }
+
+    /// Vertices per block (the lane count).
+    pub const fn lanes(self) -> usize {
+        match self {
+            Backend::Scalar => 1,
+            Backend::Sse2 | Backend::Neon | Backend::Simd128 => 4,
+            Backend::Avx2 | Backend::Portable => 8,
+            Backend::Avx512 => 16,
+        }
+    }
+
+    /// Whether this backend is compiled into this build for this target.
+    pub fn is_compiled(self) -> bool {
+        is_compiled(self)
+    }
+
+    /// Whether this backend can run here: compiled in, and (on x86_64) the CPU has the
+    /// instruction set. Without `std`, x86_64 knows only compile-time target features.
+    pub fn is_available(self) -> bool {
+        is_available(self)
+    }
+
+    /// The backend [`skin`] uses: the fastest available one. With `std` on x86_64 it is
+    /// detected once and cached; elsewhere it is fixed at compile time.
+    pub fn detect() -> Backend {
+        detect()
+    }
+
+    /// The backends that can run here, fastest last.
+    pub fn available() -> impl Iterator<Item = Backend> {
+        Self::ALL.into_iter().filter(|b| b.is_available())
+    }
+
+    /// Skins with this backend; [`Error::BackendUnavailable`] if it cannot run here.
+    /// Otherwise exactly [`skin`].
+    ///
+    /// # Errors
+    /// As [`skin`], plus [`Error::BackendUnavailable`]. On error nothing is written.
+    pub fn skin<J: JointIndex, W: Weight>(
+        self,
+        palette: &[JointMatrix],
+        influences: &Influences<'_, J, W>,
+        input: &SkinInput<'_>,
+        output: &mut SkinOutput<'_>,
+        options: SkinOptions,
+    ) -> Result<(), Error> {
+        if !self.is_available() {
+            return Err(Error::BackendUnavailable { backend: self.name() });
+        }
+        let mut job = job(palette, influences, input, output, options)?;
+        if job.len > 0 {
+            run(self, &mut job);
+        }
+        Ok(())
+    }
+}
+
+impl core::fmt::Display for Backend {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Linear blend skinning: `x = Σ_k w_k · K[j_k] · X` for every vertex, with the fastest
+/// backend available (see [`Backend::detect`]).
+///
+/// Checks, in O(1): every input and output stream has `influences.len()` vertices, each
+/// requested output stream has its input, and the palette covers
+/// [`Influences::max_joint`]. No allocation; nothing is written on error.
+///
+/// # Errors
+/// [`Error::LengthMismatch`] naming the stream, [`Error::MissingInput`],
+/// [`Error::PaletteTooShort`].
+///
+/// # Example
+/// ```
+/// use glam::{Affine3A, Vec3};
+/// use skinning::*;
+/// // Two joints: joint 1 moved up by 1.
+/// let palette = [JointMatrix::IDENTITY, JointMatrix::from(Affine3A::from_translation(Vec3::Y))];
+/// // Three vertices; the middle one is half on each joint.
+/// let (x, y, z) = ([0.0, 1.0, 2.0], [0.0; 3], [0.0; 3]);
+/// let joints = [[0u8, 0, 1]];
+/// let w0 = [1.0f32, 0.5, 1.0];
+/// let j1 = [0u8, 1, 1];
+/// let w1 = [0.0f32, 0.5, 0.0];
+/// let infl = Influences::new(&[&joints[0], &j1], &[&w0, &w1], 2, WeightSumPolicy::DEFAULT)?;
+/// let (mut ox, mut oy, mut oz) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+/// skin(
+///     &palette,
+///     &infl,
+///     &SkinInput::new(Vec3Planes::new(&x, &y, &z)?),
+///     &mut SkinOutput::new(Vec3PlanesMut::new(&mut ox, &mut oy, &mut oz)?),
+///     SkinOptions::default(),
+/// )?;
+/// assert_eq!(oy, [0.0, 0.5, 1.0]);
+/// # Ok::<(), skinning::Error>(())
+/// ```
+pub fn skin<J: JointIndex, W: Weight>(
+    palette: &[JointMatrix],
+    influences: &Influences<'_, J, W>,
+    input: &SkinInput<'_>,
+    output: &mut SkinOutput<'_>,
+    options: SkinOptions,
+) -> Result<(), Error> {
+    Backend::detect().skin(palette, influences, input, output, options)
+}
+
+fn check(stream: Stream, expected: usize, found: usize) -> Result<(), Error> {
+    if expected == found { Ok(()) } else { Err(Error::LengthMismatch { stream, expected, found }) }
+}
+
+/// Validates a call and bundles it into a [`Job`]. Every check happens here, before
+/// any output is touched.
+fn job<'a, J: JointIndex, W: Weight>(
+    palette: &'a [JointMatrix],
+    influences: &Influences<'a, J, W>,
+    input: &SkinInput<'a>,
+    output: &'a mut SkinOutput<'_>,
+    options: SkinOptions,
+) -> Result<Job<'a, J, W>, Error> {
+    let n = influences.len();
+    check(Stream::Positions, n, input.positions.len())?;
+    check(Stream::OutPositions, n, output.positions.len())?;
+    let nrm = match (&output.normals, &input.normals) {
+        (None, _) => None,
+        (Some(_), None) => return Err(Error::MissingInput { stream: Stream::Normals }),
+        (Some(o), Some(i)) => {
+            check(Stream::Normals, n, i.len())?;
+            check(Stream::OutNormals, n, o.len())?;
+            Some(i.planes())
+        }
+    };
+    let tan = match (&output.tangents, &input.tangents) {
+        (None, _) => None,
+        (Some(_), None) => return Err(Error::MissingInput { stream: Stream::Tangents }),
+        (Some(o), Some(i)) => {
+            check(Stream::Tangents, n, i.len())?;
+            check(Stream::OutTangents, n, o.len())?;
+            let [x, y, z] = i.xyz().planes();
+            Some([x, y, z, i.w()])
+        }
+    };
+    if let Some(max_joint) = influences.max_joint() {
+        if max_joint as usize >= palette.len() {
+            return Err(Error::PaletteTooShort { max_joint, palette_len: palette.len() });
+        }
+    }
+    let mut joints: [&[J]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
+    let mut weights: [&[W]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
+    joints[..influences.slots()].copy_from_slice(influences.joint_planes());
+    weights[..influences.slots()].copy_from_slice(influences.weight_planes());
+    let SkinOutput { positions, normals, tangents } = output;
+    Ok(Job {
+        palette,
+        joints,
+        weights,
+        slots: influences.slots(),
+        len: n,
+        renormalize: options.renormalize,
+        pos: input.positions.planes(),
+        nrm,
+        tan,
+        out_pos: positions.planes_mut(),
+        out_nrm: normals.as_mut().map(|o| o.planes_mut()),
+        out_tan: tangents.as_mut().map(|o| o.planes_mut()),
+    })
+}
+
+fn is_compiled(b: Backend) -> bool {
+    match b {
+        Backend::Scalar => true,
+        Backend::Sse2 | Backend::Avx2 | Backend::Avx512 => cfg!(target_arch = "x86_64"),
+        Backend::Neon => cfg!(target_arch = "aarch64"),
+        Backend::Simd128 => cfg!(all(target_arch = "wasm32", target_feature = "simd128")),
+        Backend::Portable => cfg!(feature = "nightly"),
+    }
+}
+
+fn is_available(b: Backend) -> bool {
+    match b {
+        Backend::Scalar => true,
+        #[cfg(target_arch = "x86_64")]
+        Backend::Sse2 => x86_64::Sse2::new().is_some(),
+        #[cfg(target_arch = "x86_64")]
+        Backend::Avx2 => x86_64::Avx2::new().is_some(),
+        #[cfg(target_arch = "x86_64")]
+        Backend::Avx512 => x86_64::Avx512::new().is_some(),
+        #[cfg(target_arch = "aarch64")]
+        Backend::Neon => neon::Neon::new().is_some(),
+        #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+        Backend::Simd128 => simd128::Simd128::new().is_some(),
+        #[cfg(feature = "nightly")]
+        Backend::Portable => portable::Portable::new().is_some(),
+        #[allow(unreachable_patterns)]
+        _ => false,
+    }
+}
+
+/// The preferred backend, computed without caching.
+fn detect_uncached() -> Backend {
+    // Fastest first; the portable backend is opt-in only (never preferred over the
+    // native one it compiles down to).
+    const ORDER: [Backend; 5] =
+        [Backend::Avx512, Backend::Avx2, Backend::Sse2, Backend::Neon, Backend::Simd128];
+    for b in ORDER {
+        if is_available(b) {
+            return b;
+        }
+    }
+    Backend::Scalar
+}
+
+/// With `std` on x86_64 the CPU is asked once and the answer kept in an atomic: one
+/// relaxed load per call afterwards. Elsewhere the answer is a compile-time constant.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+fn detect() -> Backend {
+    use core::sync::atomic::{AtomicU8, Ordering};
+    static CACHE: AtomicU8 = AtomicU8::new(u8::MAX);
+    let c = CACHE.load(Ordering::Relaxed);
+    if let Some(&b) = Backend::ALL.get(usize::from(c)) {
+        return b;
+    }
+    let b = detect_uncached();
+    let i = Backend::ALL.iter().position(|&x| x == b).unwrap_or(0);
+    CACHE.store(i as u8, Ordering::Relaxed);
+    b
+}
+
+#[cfg(not(all(feature = "std", target_arch = "x86_64")))]
+fn detect() -> Backend {
+    detect_uncached()
+}
+
+/// Runs a backend. The caller checked [`is_available`]; a backend that turns out to be
+/// missing falls back to scalar, which computes the same bits.
+fn run<J: JointIndex, W: Weight>(b: Backend, job: &mut Job<'_, J, W>) {
+    match b {
+        #[cfg(target_arch = "x86_64")]
+        Backend::Sse2 => {
+            if let Some(t) = x86_64::Sse2::new() {
+                return t.skin(job);
+            }
+        }
+        #[cfg(target_arch = "x86_64")]
+        Backend::Avx2 => {
+            if let Some(t) = x86_64::Avx2::new() {
+                return t.skin(job);
+            }
+        }
+        #[cfg(target_arch = "x86_64")]
+        Backend::Avx512 => {
+            if let Some(t) = x86_64::Avx512::new() {
+                return t.skin(job);
+            }
+        }
+        #[cfg(target_arch = "aarch64")]
+        Backend::Neon => {
+            if let Some(t) = neon::Neon::new() {
+                return t.skin(job);
+            }
+        }
+        #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+        Backend::Simd128 => {
+            if let Some(t) = simd128::Simd128::new() {
+                return t.skin(job);
+            }
+        }
+        #[cfg(feature = "nightly")]
+        Backend::Portable => {
+            if let Some(t) = portable::Portable::new() {
+                return t.skin(job);
+            }
+        }
+        _ => {}
+    }
+    Scalar.skin(job);
+}

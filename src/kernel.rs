@@ -1,0 +1,302 @@
+//! Linear blend skinning, written once over [`Simd`] lanes.
+//!
+//! # Algorithm
+//! ```text
+//! for each block of L vertices (L = S::LANES):
+//!     for each vertex i of the block:            // per vertex, matrix in registers
+//!         M_i = w_0 · K[j_0]  +  w_1 · K[j_1]  + … + w_{K-1} · K[j_{K-1}]
+//!     C = transpose(M_0 … M_{L-1})                // 12 lane vectors, one per element
+//!     x' = ((C0·x + C1·y) + C2·z) + C3            // and y', z' from C4..C7, C8..C11
+//!     n' = (C0·nx + C1·ny) + C2·nz                // normals, tangents: 3×3 part only
+//!     optionally n' = n' / sqrt(n'·n')
+//! ```
+//! Blending the matrices first and transforming once costs `12·K` multiply-adds per
+//! vertex plus one transform per stream, against `12·K` per stream when each influence
+//! transforms the vertex: the gap grows with every stream switched on.
+//!
+//! Blending happens per vertex with the matrix in registers (one 3×4 load and one
+//! broadcast weight per influence) and only the blended matrices are transposed, once
+//! per block. Gathering each of the 12 elements for L vertices instead costs 12 gathers
+//! per influence; see ARCHITECTURE.md for the measured alternatives.
+//!
+//! # The arithmetic contract
+//! Every backend computes exactly this, in binary32 with round-to-nearest-even, one
+//! rounding per operation, no fused multiply-add, IEEE `sqrt` and division:
+//!
+//! 1. **Weights.** `f32` weights as given; quantised ones `q as f32 / 255.0` or
+//!    `q as f32 / 65535.0` (one correctly rounded division).
+//! 2. **Blend**, for each of the 12 matrix elements `e` (row-major `[K | t]`):
+//!    `m_e = w_0·K[j_0]_e`, then for `k = 1 … K−1` in slot order
+//!    `m_e = m_e + w_k·K[j_k]_e`. Every slot takes part, zero weights included (so a
+//!    non-finite palette entry reached with weight 0 still yields NaN, on every
+//!    backend alike).
+//! 3. **Positions**: `p'_r = ((m_r0·x + m_r1·y) + m_r2·z) + m_r3` for rows `r = 0, 1, 2`.
+//! 4. **Normals and tangent xyz**: `n'_r = (m_r0·nx + m_r1·ny) + m_r2·nz`.
+//! 5. **Renormalisation** (if asked): `s = (n'_0·n'_0 + n'_1·n'_1) + n'_2·n'_2`; if
+//!    `s > 0`, `n'' = n' / sqrt(s)` per component, else `n'` unchanged (zero stays zero,
+//!    NaN stays NaN).
+//! 6. **Tangent w** is copied bit for bit.
+//!
+//! Tails: the last partial block is copied into a zeroed stack block, run through the
+//! same block body, and the valid lanes are copied back, so every vertex goes through
+//! the same arithmetic on every backend (no scalar tail loop with another order).
+//!
+//! This module is safe code: it never uses `unsafe`, and it indexes the palette with
+//! bounds-checked indexing (joint ranges were validated up front, so the checks never
+//! fail; they cost one predicted branch per influence).
+
+use crate::lanes::{MAX_LANES, Simd};
+use crate::palette::JointMatrix;
+use crate::streams::{JointIndex, MAX_INFLUENCES, Weight};
+
+/// Everything one skinning call needs, already validated: all planes have length `len`,
+/// every joint is below `palette.len()`, `joints.len() == weights.len()` is in 1..=8.
+pub(crate) struct Job<'a, J, W> {
+    pub palette: &'a [JointMatrix],
+    pub joints: [&'a [J]; MAX_INFLUENCES],
+    pub weights: [&'a [W]; MAX_INFLUENCES],
+    pub slots: usize,
+    pub len: usize,
+    pub renormalize: bool,
+    /// Input planes: x, y, z of positions; normals (empty when off); tangents x, y, z, w.
+    pub pos: [&'a [f32]; 3],
+    pub nrm: Option<[&'a [f32]; 3]>,
+    pub tan: Option<[&'a [f32]; 4]>,
+    pub out_pos: [&'a mut [f32]; 3],
+    pub out_nrm: Option<[&'a mut [f32]; 3]>,
+    pub out_tan: Option<[&'a mut [f32]; 4]>,
+}
+
+/// A backend's monomorphised entry point: `call::<…, K, N, T, R>` runs the kernel for K
+/// slots with normals (N), tangents (T) and renormalisation (R) fixed at compile time.
+pub(crate) trait Entry: Copy {
+    fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool, const R: bool>(
+        self,
+        job: &mut Job<'_, J, W>,
+    );
+}
+
+/// Picks the monomorphised instance for the job's slot count and streams. One branch
+/// per call; none per block or vertex.
+pub(crate) fn select<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W>) {
+    macro_rules! streams {
+        ($k:literal) => {
+            match (job.nrm.is_some(), job.tan.is_some(), job.renormalize) {
+                (false, false, _) => e.call::<J, W, $k, false, false, false>(job),
+                (true, false, false) => e.call::<J, W, $k, true, false, false>(job),
+                (true, false, true) => e.call::<J, W, $k, true, false, true>(job),
+                (false, true, false) => e.call::<J, W, $k, false, true, false>(job),
+                (false, true, true) => e.call::<J, W, $k, false, true, true>(job),
+                (true, true, false) => e.call::<J, W, $k, true, true, false>(job),
+                (true, true, true) => e.call::<J, W, $k, true, true, true>(job),
+            }
+        };
+    }
+    match job.slots {
+        1 => streams!(1),
+        2 => streams!(2),
+        3 => streams!(3),
+        4 => streams!(4),
+        5 => streams!(5),
+        6 => streams!(6),
+        7 => streams!(7),
+        _ => streams!(8),
+    }
+}
+
+/// One block's planes: inputs to read and outputs to write, `S::LANES` long from `at`.
+struct Io<'s, 'a> {
+    pos: [&'s [f32]; 3],
+    nrm: [&'s [f32]; 3],
+    tan: [&'s [f32]; 4],
+    out_pos: [&'s mut [f32]; 3],
+    out_nrm: [&'s mut [f32]; 3],
+    out_tan: [&'s mut [f32]; 4],
+    _a: core::marker::PhantomData<&'a ()>,
+}
+
+/// The whole kernel: full blocks in place, then the padded tail.
+#[inline(always)]
+pub(crate) fn run<
+    S: Simd,
+    J: JointIndex,
+    W: Weight,
+    const K: usize,
+    const N: bool,
+    const T: bool,
+    const R: bool,
+>(
+    s: S,
+    job: &mut Job<'_, J, W>,
+) {
+    let l = S::LANES;
+    let n = job.len;
+    let full = n - n % l;
+    let palette = job.palette;
+    let joints: [&[J]; K] = core::array::from_fn(|k| job.joints[k]);
+    let weights: [&[W]; K] = core::array::from_fn(|k| job.weights[k]);
+    {
+        let [px, py, pz] = job.pos;
+        let [nx, ny, nz] = job.nrm.unwrap_or([&[]; 3]);
+        let [tx, ty, tz, tw] = job.tan.unwrap_or([&[]; 4]);
+        let [opx, opy, opz] = &mut job.out_pos;
+        let mut empty_n: [[f32; 0]; 3] = [[]; 3];
+        let mut empty_t: [[f32; 0]; 4] = [[]; 4];
+        let (onx, ony, onz): (&mut [f32], &mut [f32], &mut [f32]) = match &mut job.out_nrm {
+            Some([a, b, c]) => (a, b, c),
+            None => {
+                let [a, b, c] = &mut empty_n;
+                (a, b, c)
+            }
+        };
+        let (otx, oty, otz, otw): (&mut [f32], &mut [f32], &mut [f32], &mut [f32]) =
+            match &mut job.out_tan {
+                Some([a, b, c, d]) => (a, b, c, d),
+                None => {
+                    let [a, b, c, d] = &mut empty_t;
+                    (a, b, c, d)
+                }
+            };
+        let mut at = 0;
+        while at < full {
+            let r = at..at + l;
+            let mut io = Io {
+                pos: [&px[r.clone()], &py[r.clone()], &pz[r.clone()]],
+                nrm: if N { [&nx[r.clone()], &ny[r.clone()], &nz[r.clone()]] } else { [&[]; 3] },
+                tan: if T {
+                    [&tx[r.clone()], &ty[r.clone()], &tz[r.clone()], &tw[r.clone()]]
+                } else {
+                    [&[]; 4]
+                },
+                out_pos: [&mut opx[r.clone()], &mut opy[r.clone()], &mut opz[r.clone()]],
+                out_nrm: if N {
+                    [&mut onx[r.clone()], &mut ony[r.clone()], &mut onz[r.clone()]]
+                } else {
+                    [&mut [], &mut [], &mut []]
+                },
+                out_tan: if T {
+                    [
+                        &mut otx[r.clone()],
+                        &mut oty[r.clone()],
+                        &mut otz[r.clone()],
+                        &mut otw[r.clone()],
+                    ]
+                } else {
+                    [&mut [], &mut [], &mut [], &mut []]
+                },
+                _a: core::marker::PhantomData,
+            };
+            let j: [&[J]; K] = core::array::from_fn(|k| &joints[k][r.clone()]);
+            let w: [&[W]; K] = core::array::from_fn(|k| &weights[k][r.clone()]);
+            block::<S, J, W, K, N, T, R>(s, palette, &j, &w, &mut io);
+            at += l;
+        }
+        if full < n {
+            let rem = n - full;
+            let r = full..n;
+            // Zero padding: joint 0 exists (n > 0 means the palette is non-empty) and
+            // weight 0 keeps padded lanes finite; their results are discarded.
+            let mut jb = [[J::default(); MAX_LANES]; K];
+            let mut wb = [[W::default(); MAX_LANES]; K];
+            for k in 0..K {
+                jb[k][..rem].copy_from_slice(&joints[k][r.clone()]);
+                wb[k][..rem].copy_from_slice(&weights[k][r.clone()]);
+            }
+            let mut inp = [[0f32; MAX_LANES]; 10];
+            let mut out = [[0f32; MAX_LANES]; 10];
+            let srcs: [&[f32]; 10] = [px, py, pz, nx, ny, nz, tx, ty, tz, tw];
+            for (d, src) in inp.iter_mut().zip(srcs) {
+                if !src.is_empty() {
+                    d[..rem].copy_from_slice(&src[r.clone()]);
+                }
+            }
+            {
+                let [ip0, ip1, ip2, in0, in1, in2, it0, it1, it2, it3] = &inp;
+                let [o0, o1, o2, o3, o4, o5, o6, o7, o8, o9] = &mut out;
+                let mut io = Io {
+                    pos: [ip0, ip1, ip2],
+                    nrm: [in0, in1, in2],
+                    tan: [it0, it1, it2, it3],
+                    out_pos: [o0, o1, o2],
+                    out_nrm: [o3, o4, o5],
+                    out_tan: [o6, o7, o8, o9],
+                    _a: core::marker::PhantomData,
+                };
+                let j: [&[J]; K] = core::array::from_fn(|k| &jb[k][..]);
+                let w: [&[W]; K] = core::array::from_fn(|k| &wb[k][..]);
+                block::<S, J, W, K, N, T, R>(s, palette, &j, &w, &mut io);
+            }
+            let dsts: [&mut [f32]; 10] = [opx, opy, opz, onx, ony, onz, otx, oty, otz, otw];
+            for (d, src) in dsts.into_iter().zip(&out) {
+                if !d.is_empty() {
+                    d[r.clone()].copy_from_slice(&src[..rem]);
+                }
+            }
+        }
+    }
+}
+
+/// One block of `S::LANES` vertices: blend, transpose, transform.
+#[inline(always)]
+fn block<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool, const R: bool>(
+    s: S,
+    palette: &[JointMatrix],
+    joints: &[&[J]; K],
+    weights: &[&[W]; K],
+    io: &mut Io<'_, '_>,
+) {
+    let l = S::LANES;
+    let mut wbuf = [[0f32; MAX_LANES]; K];
+    let mut w: [&[f32]; K] = [&[]; K];
+    for (k, buf) in wbuf.iter_mut().enumerate() {
+        w[k] = W::block_f32(&weights[k][..l], buf);
+    }
+    let c = s.transpose(|i| {
+        let mut m = s.mat_scale(s.mat_load(&palette[joints[0][i].index()]), w[0][i]);
+        for k in 1..K {
+            m = s.mat_add(m, s.mat_scale(s.mat_load(&palette[joints[k][i].index()]), w[k][i]));
+        }
+        m
+    });
+
+    let [x, y, z] = io.pos.map(|p| s.load(p));
+    for r in 0..3 {
+        let row = &c[4 * r..4 * r + 4];
+        let v = s.add(s.add(s.add(s.mul(row[0], x), s.mul(row[1], y)), s.mul(row[2], z)), row[3]);
+        s.store(v, io.out_pos[r]);
+    }
+    if N {
+        let v = io.nrm.map(|p| s.load(p));
+        let out = linear::<S, R>(s, &c, v);
+        for (o, d) in out.into_iter().zip(io.out_nrm.iter_mut()) {
+            s.store(o, d);
+        }
+    }
+    if T {
+        let v = [s.load(io.tan[0]), s.load(io.tan[1]), s.load(io.tan[2])];
+        let out = linear::<S, R>(s, &c, v);
+        for (o, d) in out.into_iter().zip(io.out_tan.iter_mut()) {
+            s.store(o, d);
+        }
+        let tw = s.load(io.tan[3]);
+        s.store(tw, io.out_tan[3]);
+    }
+}
+
+/// The 3×3 part applied to a direction, then the optional renormalisation.
+#[inline(always)]
+fn linear<S: Simd, const R: bool>(s: S, c: &[S::F; 12], v: [S::F; 3]) -> [S::F; 3] {
+    let [x, y, z] = v;
+    let mut out = [x; 3];
+    for (r, o) in out.iter_mut().enumerate() {
+        let row = &c[4 * r..4 * r + 3];
+        *o = s.add(s.add(s.mul(row[0], x), s.mul(row[1], y)), s.mul(row[2], z));
+    }
+    if R {
+        let [a, b, d] = out;
+        let sq = s.add(s.add(s.mul(a, a), s.mul(b, b)), s.mul(d, d));
+        let len = s.sqrt(sq);
+        out = [a, b, d].map(|v| s.select_positive(sq, s.div(v, len), v));
+    }
+    out
+}

@@ -1,0 +1,31 @@
+//! placeholder
+#![no_std]
+
+#[cfg(feature = "alloc")]
+extern crate alloc;
+#[cfg(feature = "std")]
+extern crate std;
+
+mod fmath;
+
+pub mod error;
+pub mod math;
+pub mod palette;
+pub mod skeleton;
+pub mod streams;
+
+mod lanes;
+mod kernel;
+mod backend;
+mod dispatch;
+
+pub use dispatch::{Backend, SkinInput, SkinOptions, SkinOutput, skin};
+pub use error::{Error, Stream};
+pub use palette::JointMatrix;
+pub use streams::{
+    Influences, JointIndex, MAX_INFLUENCES, SUM_TOLERANCE, Unorm8, Unorm16, Vec3Planes,
+    Vec3PlanesMut, Vec4Planes, Vec4PlanesMut, Weight, WeightSumPolicy, deinterleave_slots,
+    normalize_weights,
+};
+#[cfg(feature = "alloc")]
+pub use streams::{InfluenceBuffer, Vec3Buffer, Vec4Buffer};

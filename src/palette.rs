@@ -1,0 +1,176 @@
+//! The skinning palette's element: one joint's skinning matrix K_i = C_i·B_i⁻¹ in the
+//! layout every kernel reads.
+//!
+//! Only the layout and conversions live here; how a palette is computed is
+//! [`crate::skeleton`]'s business, how it is applied is the kernel's.
+
+use glam::{Affine3A, Mat3A, Mat4, Vec3A, Vec4};
+
+/// One joint's skinning matrix K = C·B⁻¹: the affine map from bind (rest) space to posed
+/// model space, stored as three rows of `[m0, m1, m2, t]`.
+///
+/// # Layout
+/// `#[repr(C, align(16))]`, 48 bytes, no padding:
+///
+/// ```text
+/// offset  0: rows[0] = [K00, K01, K02, t0]
+/// offset 16: rows[1] = [K10, K11, K12, t1]
+/// offset 32: rows[2] = [K20, K21, K22, t2]
+/// ```
+///
+/// so `x' = K·x + t` reads row r as the dot product `rows[r] · (x, y, z, 1)`. The
+/// implicit fourth row is `[0, 0, 0, 1]`. Three 16-byte rows are what the SIMD backends
+/// load per influence (one aligned 128-bit load a row; one masked 512-bit load for all
+/// three on AVX-512), and 48 bytes keeps a 64-joint palette at 3 KiB, inside L1.
+///
+/// The type is [`bytemuck::Pod`], so a palette can be uploaded, memory-mapped or cast
+/// to `&[f32]` (12 floats per joint) without copying.
+///
+/// ```
+/// use glam::{Affine3A, Quat, Vec3};
+/// use skinning::JointMatrix;
+/// let a = Affine3A::from_rotation_translation(Quat::from_rotation_z(0.5), Vec3::new(1.0, 2.0, 3.0));
+/// let k = JointMatrix::from(a);
+/// assert_eq!(Affine3A::from(k), a);
+/// assert_eq!(k.rows[0][3], 1.0);
+/// ```
+#[repr(C, align(16))]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct JointMatrix {
+    /// Rows of the 3×4 matrix `[K | t]`; row r is `[K_r0, K_r1, K_r2, t_r]`.
+    pub rows: [[f32; 4]; 3],
+}
+
+const _: () = assert!(core::mem::size_of::<JointMatrix>() == 48);
+const _: () = assert!(core::mem::align_of::<JointMatrix>() == 16);
+
+impl JointMatrix {
+    /// The identity transform (a joint that has not moved from its bind pose).
+    pub const IDENTITY: Self = Self {
+        rows: [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+        ],
+    };
+
+    /// Builds the matrix from its rows.
+    #[inline]
+    pub const fn from_rows(rows: [[f32; 4]; 3]) -> Self {
+        Self { rows }
+    }
+
+    /// Applies the matrix to a point, in the kernel's arithmetic order
+    /// (`((K_r0·x + K_r1·y) + K_r2·z) + t_r`, no fused multiply-add).
+    #[inline]
+    pub fn transform_point(&self, p: Vec3A) -> Vec3A {
+        let r = &self.rows;
+        let row = |i: usize| ((r[i][0] * p.x + r[i][1] * p.y) + r[i][2] * p.z) + r[i][3];
+        Vec3A::new(row(0), row(1), row(2))
+    }
+
+    /// Applies the 3×3 part to a direction (normals, tangents), in the kernel's order.
+    #[inline]
+    pub fn transform_vector(&self, v: Vec3A) -> Vec3A {
+        let r = &self.rows;
+        let row = |i: usize| (r[i][0] * v.x + r[i][1] * v.y) + r[i][2] * v.z;
+        Vec3A::new(row(0), row(1), row(2))
+    }
+
+    /// The 12 floats in storage order (row-major).
+    #[inline]
+    pub fn to_array(&self) -> [f32; 12] {
+        bytemuck::cast(self.rows)
+    }
+}
+
+impl Default for JointMatrix {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl From<Affine3A> for JointMatrix {
+    #[inline]
+    fn from(a: Affine3A) -> Self {
+        let (m, t) = (a.matrix3, a.translation);
+        Self {
+            rows: [
+                [m.x_axis.x, m.y_axis.x, m.z_axis.x, t.x],
+                [m.x_axis.y, m.y_axis.y, m.z_axis.y, t.y],
+                [m.x_axis.z, m.y_axis.z, m.z_axis.z, t.z],
+            ],
+        }
+    }
+}
+
+impl From<JointMatrix> for Affine3A {
+    #[inline]
+    fn from(k: JointMatrix) -> Self {
+        let r = k.rows;
+        Affine3A {
+            matrix3: Mat3A::from_cols(
+                Vec3A::new(r[0][0], r[1][0], r[2][0]),
+                Vec3A::new(r[0][1], r[1][1], r[2][1]),
+                Vec3A::new(r[0][2], r[1][2], r[2][2]),
+            ),
+            translation: Vec3A::new(r[0][3], r[1][3], r[2][3]),
+        }
+    }
+}
+
+impl From<JointMatrix> for Mat4 {
+    #[inline]
+    fn from(k: JointMatrix) -> Self {
+        let r = k.rows;
+        Mat4::from_cols(
+            Vec4::new(r[0][0], r[1][0], r[2][0], 0.0),
+            Vec4::new(r[0][1], r[1][1], r[2][1], 0.0),
+            Vec4::new(r[0][2], r[1][2], r[2][2], 0.0),
+            Vec4::new(r[0][3], r[1][3], r[2][3], 1.0),
+        )
+    }
+}
+
+impl JointMatrix {
+    /// Takes the top three rows of a 4×4 affine matrix. The bottom row is not looked at:
+    /// it is `[0, 0, 0, 1]` for every affine transform; a projective one cannot be
+    /// represented and would lose its bottom row.
+    #[inline]
+    pub fn from_mat4_affine(m: &Mat4) -> Self {
+        let r = |i: usize| [m.x_axis[i], m.y_axis[i], m.z_axis[i], m.w_axis[i]];
+        Self { rows: [r(0), r(1), r(2)] }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::{Quat, Vec3};
+
+    #[test]
+    fn round_trips_through_glam() {
+        let a = Affine3A::from_scale_rotation_translation(
+            Vec3::new(1.5, 0.5, 2.0),
+            Quat::from_euler(glam::EulerRot::XYZ, 0.3, -1.2, 2.0),
+            Vec3::new(-4.0, 5.0, 6.5),
+        );
+        let k = JointMatrix::from(a);
+        assert_eq!(Affine3A::from(k), a);
+        let m = Mat4::from(a);
+        assert_eq!(Mat4::from(k), m);
+        assert_eq!(JointMatrix::from_mat4_affine(&m), k);
+        let p = Vec3A::new(0.25, -3.0, 7.0);
+        assert!((k.transform_point(p) - a.transform_point3a(p)).abs().max_element() < 1e-5);
+        assert!((k.transform_vector(p) - a.transform_vector3a(p)).abs().max_element() < 1e-5);
+    }
+
+    #[test]
+    fn identity_is_default_and_pod() {
+        assert_eq!(JointMatrix::default(), JointMatrix::from(Affine3A::IDENTITY));
+        let floats: &[f32] = bytemuck::cast_slice(core::slice::from_ref(&JointMatrix::IDENTITY));
+        assert_eq!(floats.len(), 12);
+        assert_eq!(floats[5], 1.0);
+        assert_eq!(JointMatrix::IDENTITY.to_array()[10], 1.0);
+    }
+}
