@@ -67,10 +67,11 @@ pub(crate) struct Job<'a, J, W> {
     pub out_tan: Option<[&'a mut [f32]; 4]>,
 }
 
-/// A backend's monomorphised entry point: `call::<…, K, N, T, R>` runs the kernel for K
-/// slots with normals (N), tangents (T) and renormalisation (R) fixed at compile time.
+/// A backend's monomorphised entry point: `call::<…, K, N, T>` runs the kernel for K
+/// slots with normals (N) and tangents (T) fixed at compile time. Renormalisation is one
+/// predicted branch per block, not a type parameter: it halves the instances compiled.
 pub(crate) trait Entry: Copy {
-    fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool, const R: bool>(
+    fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
         self,
         job: &mut Job<'_, J, W>,
     );
@@ -81,14 +82,11 @@ pub(crate) trait Entry: Copy {
 pub(crate) fn select<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W>) {
     macro_rules! streams {
         ($k:literal) => {
-            match (job.nrm.is_some(), job.tan.is_some(), job.renormalize) {
-                (false, false, _) => e.call::<J, W, $k, false, false, false>(job),
-                (true, false, false) => e.call::<J, W, $k, true, false, false>(job),
-                (true, false, true) => e.call::<J, W, $k, true, false, true>(job),
-                (false, true, false) => e.call::<J, W, $k, false, true, false>(job),
-                (false, true, true) => e.call::<J, W, $k, false, true, true>(job),
-                (true, true, false) => e.call::<J, W, $k, true, true, false>(job),
-                (true, true, true) => e.call::<J, W, $k, true, true, true>(job),
+            match (job.nrm.is_some(), job.tan.is_some()) {
+                (false, false) => e.call::<J, W, $k, false, false>(job),
+                (true, false) => e.call::<J, W, $k, true, false>(job),
+                (false, true) => e.call::<J, W, $k, false, true>(job),
+                (true, true) => e.call::<J, W, $k, true, true>(job),
             }
         };
     }
@@ -124,7 +122,6 @@ pub(crate) fn run<
     const K: usize,
     const N: bool,
     const T: bool,
-    const R: bool,
 >(
     s: S,
     job: &mut Job<'_, J, W>,
@@ -133,6 +130,7 @@ pub(crate) fn run<
     let n = job.len;
     let full = n - n % l;
     let palette = job.palette;
+    let renormalize = job.renormalize;
     let joints: [&[J]; K] = core::array::from_fn(|k| job.joints[k]);
     let weights: [&[W]; K] = core::array::from_fn(|k| job.weights[k]);
     {
@@ -188,7 +186,7 @@ pub(crate) fn run<
             };
             let j: [&[J]; K] = core::array::from_fn(|k| &joints[k][r.clone()]);
             let w: [&[W]; K] = core::array::from_fn(|k| &weights[k][r.clone()]);
-            block::<S, J, W, K, N, T, R>(s, palette, &j, &w, &mut io);
+            block::<S, J, W, K, N, T>(s, palette, &j, &w, &mut io, renormalize);
             at += l;
         }
         if full < n {
@@ -224,7 +222,7 @@ pub(crate) fn run<
                 };
                 let j: [&[J]; K] = core::array::from_fn(|k| &jb[k][..]);
                 let w: [&[W]; K] = core::array::from_fn(|k| &wb[k][..]);
-                block::<S, J, W, K, N, T, R>(s, palette, &j, &w, &mut io);
+                block::<S, J, W, K, N, T>(s, palette, &j, &w, &mut io, renormalize);
             }
             let dsts: [&mut [f32]; 10] = [opx, opy, opz, onx, ony, onz, otx, oty, otz, otw];
             for (d, src) in dsts.into_iter().zip(&out) {
@@ -238,12 +236,13 @@ pub(crate) fn run<
 
 /// One block of `S::LANES` vertices: blend, transpose, transform.
 #[inline(always)]
-fn block<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool, const R: bool>(
+fn block<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
     s: S,
     palette: &[JointMatrix],
     joints: &[&[J]; K],
     weights: &[&[W]; K],
     io: &mut Io<'_, '_>,
+    renormalize: bool,
 ) {
     let l = S::LANES;
     let mut wbuf = [[0f32; MAX_LANES]; K];
@@ -267,14 +266,14 @@ fn block<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const
     }
     if N {
         let v = io.nrm.map(|p| s.load(p));
-        let out = linear::<S, R>(s, &c, v);
+        let out = linear(s, &c, v, renormalize);
         for (o, d) in out.into_iter().zip(io.out_nrm.iter_mut()) {
             s.store(o, d);
         }
     }
     if T {
         let v = [s.load(io.tan[0]), s.load(io.tan[1]), s.load(io.tan[2])];
-        let out = linear::<S, R>(s, &c, v);
+        let out = linear(s, &c, v, renormalize);
         for (o, d) in out.into_iter().zip(io.out_tan.iter_mut()) {
             s.store(o, d);
         }
@@ -285,14 +284,14 @@ fn block<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const
 
 /// The 3×3 part applied to a direction, then the optional renormalisation.
 #[inline(always)]
-fn linear<S: Simd, const R: bool>(s: S, c: &[S::F; 12], v: [S::F; 3]) -> [S::F; 3] {
+fn linear<S: Simd>(s: S, c: &[S::F; 12], v: [S::F; 3], renormalize: bool) -> [S::F; 3] {
     let [x, y, z] = v;
     let mut out = [x; 3];
     for (r, o) in out.iter_mut().enumerate() {
         let row = &c[4 * r..4 * r + 3];
         *o = s.add(s.add(s.mul(row[0], x), s.mul(row[1], y)), s.mul(row[2], z));
     }
-    if R {
+    if renormalize {
         let [a, b, d] = out;
         let sq = s.add(s.add(s.mul(a, a), s.mul(b, b)), s.mul(d, d));
         let len = s.sqrt(sq);

@@ -1,5 +1,6 @@
 //! placeholder
 #![no_std]
+#![cfg_attr(feature = "nightly", feature(portable_simd))]
 
 #[cfg(feature = "alloc")]
 extern crate alloc;

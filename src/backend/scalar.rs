@@ -25,11 +25,11 @@ impl Scalar {
 }
 
 impl Entry for Scalar {
-    fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool, const R: bool>(
+    fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
         self,
         job: &mut Job<'_, J, W>,
     ) {
-        kernel::run::<Self, J, W, K, N, T, R>(self, job);
+        kernel::run::<Self, J, W, K, N, T>(self, job);
     }
 }
 

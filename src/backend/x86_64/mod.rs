@@ -52,23 +52,22 @@ macro_rules! token_entry {
                 const K: usize,
                 const N: bool,
                 const T: bool,
-                const R: bool,
             >(
                 self,
                 job: &mut Job<'_, J, W>,
             ) {
                 // SAFETY: a token exists only when `new` saw the instruction set (its
                 // field is private), so the CPU can run `entry`'s target features.
-                unsafe { entry::<J, W, K, N, T, R>(self, job) }
+                unsafe { entry::<J, W, K, N, T>(self, job) }
             }
         }
 
         #[target_feature(enable = $f)]
-        fn entry<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool, const R: bool>(
+        fn entry<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
             s: $token,
             job: &mut Job<'_, J, W>,
         ) {
-            crate::kernel::run::<$token, J, W, K, N, T, R>(s, job);
+            crate::kernel::run::<$token, J, W, K, N, T>(s, job);
         }
     };
 }
