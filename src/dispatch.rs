@@ -2,11 +2,11 @@
 //! choice of backend (detected once at run time with `std` on x86_64, fixed at compile
 //! time elsewhere).
 
-use crate::backend::scalar::Scalar;
 #[cfg(target_arch = "aarch64")]
 use crate::backend::neon;
 #[cfg(feature = "nightly")]
 use crate::backend::portable;
+use crate::backend::scalar::Scalar;
 #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
 use crate::backend::simd128;
 #[cfg(target_arch = "x86_64")]
@@ -280,10 +280,10 @@ fn job<'a, J: JointIndex, W: Weight>(
             Some([x, y, z, i.w()])
         }
     };
-    if let Some(max_joint) = influences.max_joint() {
-        if max_joint as usize >= palette.len() {
-            return Err(Error::PaletteTooShort { max_joint, palette_len: palette.len() });
-        }
+    if let Some(max_joint) = influences.max_joint()
+        && max_joint as usize >= palette.len()
+    {
+        return Err(Error::PaletteTooShort { max_joint, palette_len: palette.len() });
     }
     let mut joints: [&[J]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
     let mut weights: [&[W]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];

@@ -224,10 +224,9 @@ impl fmt::Display for Error {
                 f,
                 "vertex {vertex}, slot {slot}: joint {joint} out of range (skeleton has {joint_count} joints)"
             ),
-            Error::PaletteTooShort { max_joint, palette_len } => write!(
-                f,
-                "palette has {palette_len} matrices but influences use joint {max_joint}"
-            ),
+            Error::PaletteTooShort { max_joint, palette_len } => {
+                write!(f, "palette has {palette_len} matrices but influences use joint {max_joint}")
+            }
             Error::WeightNotFinite { vertex, slot, value } => {
                 write!(f, "vertex {vertex}, slot {slot}: weight {value} is not finite")
             }

@@ -13,10 +13,6 @@ mod imp {
     pub fn sin_cos(x: f32) -> (f32, f32) {
         x.sin_cos()
     }
-    #[inline(always)]
-    pub fn sqrt64(x: f64) -> f64 {
-        x.sqrt()
-    }
 }
 
 #[cfg(not(all(feature = "std", not(feature = "libm"))))]
@@ -28,10 +24,6 @@ mod imp {
     #[inline(always)]
     pub fn sin_cos(x: f32) -> (f32, f32) {
         (libm::sinf(x), libm::cosf(x))
-    }
-    #[inline(always)]
-    pub fn sqrt64(x: f64) -> f64 {
-        libm::sqrt(x)
     }
 }
 

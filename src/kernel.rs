@@ -45,7 +45,7 @@
 //! bounds-checked indexing (joint ranges were validated up front, so the checks never
 //! fail; they cost one predicted branch per influence).
 
-use crate::lanes::{MAX_LANES, Simd};
+use crate::lanes::{Gather, MAX_LANES, Simd};
 use crate::palette::JointMatrix;
 use crate::streams::{JointIndex, MAX_INFLUENCES, Weight};
 
@@ -131,17 +131,20 @@ pub(crate) fn run<
     let full = n - n % l;
     let palette = job.palette;
     let renormalize = job.renormalize;
-    let joints: [&[J]; K] = core::array::from_fn(|k| job.joints[k]);
-    let weights: [&[W]; K] = core::array::from_fn(|k| job.weights[k]);
+    // Every plane is re-sliced to exactly `n` (validated lengths, so this never
+    // fails): the optimiser then proves each block's `at..at + l` in bounds from the
+    // loop condition and drops the per-block checks.
+    let joints: [&[J]; K] = core::array::from_fn(|k| &job.joints[k][..n]);
+    let weights: [&[W]; K] = core::array::from_fn(|k| &job.weights[k][..n]);
     {
-        let [px, py, pz] = job.pos;
-        let [nx, ny, nz] = job.nrm.unwrap_or([&[]; 3]);
-        let [tx, ty, tz, tw] = job.tan.unwrap_or([&[]; 4]);
-        let [opx, opy, opz] = &mut job.out_pos;
+        let [px, py, pz] = job.pos.map(|p| &p[..n]);
+        let [nx, ny, nz] = job.nrm.map_or([&[][..]; 3], |p| p.map(|p| &p[..n]));
+        let [tx, ty, tz, tw] = job.tan.map_or([&[][..]; 4], |p| p.map(|p| &p[..n]));
+        let [opx, opy, opz] = job.out_pos.each_mut().map(|p| &mut p[..n]);
         let mut empty_n: [[f32; 0]; 3] = [[]; 3];
         let mut empty_t: [[f32; 0]; 4] = [[]; 4];
         let (onx, ony, onz): (&mut [f32], &mut [f32], &mut [f32]) = match &mut job.out_nrm {
-            Some([a, b, c]) => (a, b, c),
+            Some([a, b, c]) => (&mut a[..n], &mut b[..n], &mut c[..n]),
             None => {
                 let [a, b, c] = &mut empty_n;
                 (a, b, c)
@@ -149,14 +152,14 @@ pub(crate) fn run<
         };
         let (otx, oty, otz, otw): (&mut [f32], &mut [f32], &mut [f32], &mut [f32]) =
             match &mut job.out_tan {
-                Some([a, b, c, d]) => (a, b, c, d),
+                Some([a, b, c, d]) => (&mut a[..n], &mut b[..n], &mut c[..n], &mut d[..n]),
                 None => {
                     let [a, b, c, d] = &mut empty_t;
                     (a, b, c, d)
                 }
             };
         let mut at = 0;
-        while at < full {
+        while at + l <= n {
             let r = at..at + l;
             let mut io = Io {
                 pos: [&px[r.clone()], &py[r.clone()], &pz[r.clone()]],
@@ -244,28 +247,38 @@ fn block<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const
     io: &mut Io<'_, '_>,
     renormalize: bool,
 ) {
+    // Compact the block's slot planes into stack arrays first (vectorisable copies,
+    // O(K) per block): the per-vertex blend below then addresses them at constant
+    // offsets instead of keeping 2·K slice pointers and lengths live.
     let l = S::LANES;
-    let mut wbuf = [[0f32; MAX_LANES]; K];
-    let mut w: [&[f32]; K] = [&[]; K];
-    for (k, buf) in wbuf.iter_mut().enumerate() {
-        w[k] = W::block_f32(&weights[k][..l], buf);
-    }
-    let c = s.transpose(|i| {
-        let mut m = s.mat_scale(s.mat_load(&palette[joints[0][i].index()]), w[0][i]);
-        for k in 1..K {
-            m = s.mat_add(m, s.mat_scale(s.mat_load(&palette[joints[k][i].index()]), w[k][i]));
+    let Some(g) = Gather::<S::Idx, K>::new(palette, joints) else { return };
+    let mut wb = [S::Wts::default(); K];
+    for (d, w) in wb.iter_mut().zip(weights) {
+        for (d, w) in d.as_mut().iter_mut().zip(&w[..l]) {
+            *d = w.to_f32();
         }
-        m
-    });
+    }
+    let c = s.transpose(
+        #[inline(always)]
+        |i| {
+            let mut acc = s.mat_scale(s.gather(&g, 0, i), wb[0].as_ref()[i]);
+            // Slot order is the contract's summation order; `k` indexes two arrays.
+            #[allow(clippy::needless_range_loop)]
+            for k in 1..K {
+                acc = s.mat_add(acc, s.mat_scale(s.gather(&g, k, i), wb[k].as_ref()[i]));
+            }
+            acc
+        },
+    );
 
-    let [x, y, z] = io.pos.map(|p| s.load(p));
+    let (x, y, z) = (s.load(io.pos[0]), s.load(io.pos[1]), s.load(io.pos[2]));
     for r in 0..3 {
         let row = &c[4 * r..4 * r + 4];
         let v = s.add(s.add(s.add(s.mul(row[0], x), s.mul(row[1], y)), s.mul(row[2], z)), row[3]);
         s.store(v, io.out_pos[r]);
     }
     if N {
-        let v = io.nrm.map(|p| s.load(p));
+        let v = [s.load(io.nrm[0]), s.load(io.nrm[1]), s.load(io.nrm[2])];
         let out = linear(s, &c, v, renormalize);
         for (o, d) in out.into_iter().zip(io.out_nrm.iter_mut()) {
             s.store(o, d);
@@ -295,7 +308,11 @@ fn linear<S: Simd>(s: S, c: &[S::F; 12], v: [S::F; 3], renormalize: bool) -> [S:
         let [a, b, d] = out;
         let sq = s.add(s.add(s.mul(a, a), s.mul(b, b)), s.mul(d, d));
         let len = s.sqrt(sq);
-        out = [a, b, d].map(|v| s.select_positive(sq, s.div(v, len), v));
+        out = [
+            s.select_positive(sq, s.div(a, len), a),
+            s.select_positive(sq, s.div(b, len), b),
+            s.select_positive(sq, s.div(d, len), d),
+        ];
     }
     out
 }

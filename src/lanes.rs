@@ -38,6 +38,10 @@ pub(crate) trait Simd: Copy {
     const LANES: usize;
     /// `LANES` floats, one per vertex.
     type F: Copy;
+    /// A block's joint indices for one slot (`[u32; LANES]`).
+    type Idx: Copy + Default + AsRef<[u32]> + AsMut<[u32]>;
+    /// A block's weights for one slot (`[f32; LANES]`).
+    type Wts: Copy + Default + AsRef<[f32]> + AsMut<[f32]>;
     /// One vertex's 3×4 matrix (12 floats) held in registers, in whatever arrangement
     /// the backend's blend is fastest in.
     type M: Copy;
@@ -63,7 +67,69 @@ pub(crate) trait Simd: Copy {
     fn mat_scale(self, m: Self::M, w: f32) -> Self::M;
     /// Element-wise sum.
     fn mat_add(self, a: Self::M, b: Self::M) -> Self::M;
+    /// Slot `k`'s palette matrix for lane `i` of a block, in registers. The default is
+    /// a bounds-checked index; backends may override it with an unchecked load, which
+    /// [`Gather`]'s invariant makes sound.
+    #[inline(always)]
+    fn gather<const K: usize>(self, g: &Gather<'_, Self::Idx, K>, k: usize, i: usize) -> Self::M {
+        self.mat_load(g.matrix(k, i))
+    }
     /// Builds `LANES` matrices with `f(0)`, …, `f(LANES − 1)` and transposes them into
     /// twelve lane vectors (see the module docs for the exact contract).
     fn transpose(self, f: impl FnMut(usize) -> Self::M) -> [Self::F; 12];
+}
+
+/// Size of one palette entry in bytes.
+pub(crate) const STRIDE: u32 = core::mem::size_of::<JointMatrix>() as u32;
+
+/// A block's palette addresses: for each of `K` slots and each lane, the byte offset of
+/// a palette entry, **each guaranteed to lie inside `palette`** (`offset + 48 ≤
+/// 48 · palette.len()`). The fields are private and [`Gather::new`] clamps every index
+/// into range, so the guarantee holds for every value of this type; backends rely on it
+/// to load without a bounds check.
+///
+/// Joints were validated against the palette before the kernel runs, so the clamp never
+/// changes an index: it costs one vector `min` per slot per block and turns a
+/// per-influence branch into nothing.
+#[derive(Clone, Copy)]
+pub(crate) struct Gather<'p, I, const K: usize> {
+    palette: &'p [JointMatrix],
+    offsets: [I; K],
+}
+
+impl<'p, I: Copy + Default + AsRef<[u32]> + AsMut<[u32]>, const K: usize> Gather<'p, I, K> {
+    /// Offsets for `joints[k][i]`, clamped to the palette; `None` for an empty palette.
+    #[inline(always)]
+    pub(crate) fn new<J: crate::streams::JointIndex>(
+        palette: &'p [JointMatrix],
+        joints: &[&[J]; K],
+    ) -> Option<Self> {
+        // Joint indices are at most u16::MAX, so the clamped offset fits in u32.
+        let last = palette.len().checked_sub(1)?.min(usize::from(u16::MAX)) as u32;
+        let mut offsets = [I::default(); K];
+        for (o, js) in offsets.iter_mut().zip(joints) {
+            for (d, j) in o.as_mut().iter_mut().zip(js.iter()) {
+                *d = (j.index() as u32).min(last) * STRIDE;
+            }
+        }
+        Some(Self { palette, offsets })
+    }
+
+    /// The palette the offsets point into.
+    #[inline(always)]
+    pub(crate) fn palette(&self) -> &'p [JointMatrix] {
+        self.palette
+    }
+
+    /// Byte offset of slot `k`, lane `i`: always `≤ 48 · (palette.len() − 1)`.
+    #[inline(always)]
+    pub(crate) fn offset(&self, k: usize, i: usize) -> usize {
+        self.offsets[k].as_ref()[i] as usize
+    }
+
+    /// The matrix of slot `k`, lane `i` (bounds-checked; never fails).
+    #[inline(always)]
+    pub(crate) fn matrix(&self, k: usize, i: usize) -> &'p JointMatrix {
+        &self.palette[self.offset(k, i) / STRIDE as usize]
+    }
 }

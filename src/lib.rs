@@ -15,18 +15,18 @@ pub mod palette;
 pub mod skeleton;
 pub mod streams;
 
-mod lanes;
-mod kernel;
 mod backend;
 mod dispatch;
+mod kernel;
+mod lanes;
 
 pub use dispatch::{Backend, SkinInput, SkinOptions, SkinOutput, skin};
 pub use error::{Error, Stream};
 pub use palette::JointMatrix;
+#[cfg(feature = "alloc")]
+pub use streams::{InfluenceBuffer, Vec3Buffer, Vec4Buffer};
 pub use streams::{
     Influences, JointIndex, MAX_INFLUENCES, SUM_TOLERANCE, Unorm8, Unorm16, Vec3Planes,
     Vec3PlanesMut, Vec4Planes, Vec4PlanesMut, Weight, WeightSumPolicy, deinterleave_slots,
     normalize_weights,
 };
-#[cfg(feature = "alloc")]
-pub use streams::{InfluenceBuffer, Vec3Buffer, Vec4Buffer};

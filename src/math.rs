@@ -203,10 +203,7 @@ pub fn axis_angle(omega: Vec3A) -> Mat3A {
 /// with `R(ω)` from [`axis_angle`]. It maps `pivot` to itself (up to rounding).
 pub fn rotation_about_point(omega: Vec3A, pivot: Vec3A) -> Affine3A {
     let r = axis_angle(omega);
-    Affine3A {
-        matrix3: r,
-        translation: pivot - r * pivot,
-    }
+    Affine3A { matrix3: r, translation: pivot - r * pivot }
 }
 
 /// The rotation about the axis `omega` carried by the rotation `q`: `R(Qω)`,
@@ -237,9 +234,7 @@ pub fn conjugate_rotation(a1: &Affine3A, omega: Vec3A, pivot: Vec3A) -> (Vec3A, 
 /// its parent's local frame — how engines compose local joint rotations
 /// (`Cᵢ = C_parent · Lᵢ`). The empty chain is the identity.
 pub fn chain_extrinsic(omegas: &[Vec3A]) -> Mat3A {
-    omegas
-        .iter()
-        .fold(Mat3A::IDENTITY, |acc, &w| acc * axis_angle(w))
+    omegas.iter().fold(Mat3A::IDENTITY, |acc, &w| acc * axis_angle(w))
 }
 
 /// The intrinsic (world-frame) chain
@@ -286,9 +281,7 @@ pub fn articulated_chain(omegas: &[Vec3A], pivots: &[Vec3A]) -> Affine3A {
     omegas
         .iter()
         .zip(pivots)
-        .fold(Affine3A::IDENTITY, |acc, (&w, &p)| {
-            acc * rotation_about_point(w, p)
-        })
+        .fold(Affine3A::IDENTITY, |acc, (&w, &p)| acc * rotation_about_point(w, p))
 }
 
 /// The 4x4 homogeneous form `[K t; 0 1]` of the affine map `a` (`x' = Kx + t`).

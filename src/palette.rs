@@ -46,13 +46,8 @@ const _: () = assert!(core::mem::align_of::<JointMatrix>() == 16);
 
 impl JointMatrix {
     /// The identity transform (a joint that has not moved from its bind pose).
-    pub const IDENTITY: Self = Self {
-        rows: [
-            [1.0, 0.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0, 0.0],
-            [0.0, 0.0, 1.0, 0.0],
-        ],
-    };
+    pub const IDENTITY: Self =
+        Self { rows: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]] };
 
     /// Builds the matrix from its rows.
     #[inline]

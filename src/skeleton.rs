@@ -77,15 +77,7 @@ pub const MAX_JOINTS: usize = 65536;
 /// `Ok` if `found == expected`, the length error for `stream` otherwise.
 #[inline]
 fn check_len(stream: Stream, expected: usize, found: usize) -> Result<(), Error> {
-    if found == expected {
-        Ok(())
-    } else {
-        Err(Error::LengthMismatch {
-            stream,
-            expected,
-            found,
-        })
-    }
+    if found == expected { Ok(()) } else { Err(Error::LengthMismatch { stream, expected, found }) }
 }
 
 /// Checks a joint hierarchy: at most [`MAX_JOINTS`] joints, and every parent a joint
@@ -113,20 +105,13 @@ fn check_len(stream: Stream, expected: usize, found: usize) -> Result<(), Error>
 pub fn validate_parents(parents: &[Option<u16>]) -> Result<(), Error> {
     let joint_count = parents.len();
     if joint_count > MAX_JOINTS {
-        return Err(Error::TooManyJoints {
-            count: joint_count,
-            max: MAX_JOINTS,
-        });
+        return Err(Error::TooManyJoints { count: joint_count, max: MAX_JOINTS });
     }
     for (joint, parent) in parents.iter().enumerate() {
         if let Some(parent) = *parent {
             let parent = usize::from(parent);
             if parent >= joint_count {
-                return Err(Error::ParentOutOfRange {
-                    joint,
-                    parent,
-                    joint_count,
-                });
+                return Err(Error::ParentOutOfRange { joint, parent, joint_count });
             }
             if parent >= joint {
                 return Err(Error::ParentOrder { joint, parent });
@@ -197,10 +182,7 @@ impl<'a> Skeleton<'a> {
     pub fn new(parents: &'a [Option<u16>], inverse_binds: &'a [Affine3A]) -> Result<Self, Error> {
         validate_parents(parents)?;
         check_len(Stream::InverseBinds, parents.len(), inverse_binds.len())?;
-        Ok(Self {
-            parents,
-            inverse_binds,
-        })
+        Ok(Self { parents, inverse_binds })
     }
 
     /// The number of joints.
@@ -330,10 +312,7 @@ impl OwnedSkeleton {
         inverse_binds: Vec<Affine3A>,
     ) -> Result<Self, Error> {
         Skeleton::new(&parents, &inverse_binds)?;
-        Ok(Self {
-            parents,
-            inverse_binds,
-        })
+        Ok(Self { parents, inverse_binds })
     }
 
     /// Validates a hierarchy and builds it from bind matrices `Bᵢ` (model-space joint
@@ -352,19 +331,13 @@ impl OwnedSkeleton {
         check_len(Stream::InverseBinds, parents.len(), binds.len())?;
         let mut inverse_binds = alloc::vec![Affine3A::IDENTITY; binds.len()];
         invert_bind_matrices(binds, &mut inverse_binds)?;
-        Ok(Self {
-            parents,
-            inverse_binds,
-        })
+        Ok(Self { parents, inverse_binds })
     }
 
     /// Borrows the skeleton (no checks: they were done at construction).
     #[inline]
     pub fn as_skeleton(&self) -> Skeleton<'_> {
-        Skeleton {
-            parents: &self.parents,
-            inverse_binds: &self.inverse_binds,
-        }
+        Skeleton { parents: &self.parents, inverse_binds: &self.inverse_binds }
     }
 }
 
@@ -383,11 +356,8 @@ pub struct Trs {
 
 impl Trs {
     /// No translation, no rotation, unit scale.
-    pub const IDENTITY: Self = Self {
-        translation: Vec3::ZERO,
-        rotation: Quat::IDENTITY,
-        scale: Vec3::ONE,
-    };
+    pub const IDENTITY: Self =
+        Self { translation: Vec3::ZERO, rotation: Quat::IDENTITY, scale: Vec3::ONE };
 
     /// The affine map `T · R · S`
     /// ([`Affine3A::from_scale_rotation_translation`]).
@@ -550,10 +520,7 @@ impl<'a> ArticulatedBody<'a> {
     pub fn bind_pose_inverse_binds(&self, out: &mut [Affine3A]) -> Result<(), Error> {
         check_len(Stream::InverseBinds, self.joint_count(), out.len())?;
         for (o, &pivot) in out.iter_mut().zip(self.pivots) {
-            *o = Affine3A {
-                matrix3: Mat3A::IDENTITY,
-                translation: -pivot,
-            };
+            *o = Affine3A { matrix3: Mat3A::IDENTITY, translation: -pivot };
         }
         Ok(())
     }
@@ -576,20 +543,13 @@ impl<'a> ArticulatedBody<'a> {
         let n = self.joint_count();
         check_len(Stream::Rotations, n, rotations.len())?;
         check_len(Stream::LocalTransforms, n, out.len())?;
-        let joints = out
-            .iter_mut()
-            .zip(rotations)
-            .zip(self.parents)
-            .zip(self.pivots);
+        let joints = out.iter_mut().zip(rotations).zip(self.parents).zip(self.pivots);
         for (((o, &omega), &parent), &pivot) in joints {
             let parent_pivot = match parent {
                 None => Vec3A::ZERO,
                 Some(p) => self.pivots[usize::from(p)],
             };
-            *o = Affine3A {
-                matrix3: axis_angle(omega),
-                translation: pivot - parent_pivot,
-            };
+            *o = Affine3A { matrix3: axis_angle(omega), translation: pivot - parent_pivot };
         }
         Ok(())
     }

@@ -301,11 +301,7 @@ impl<'a> Vec4PlanesMut<'a> {
 }
 
 fn check_len(stream: Stream, expected: usize, found: usize) -> Result<(), Error> {
-    if expected == found {
-        Ok(())
-    } else {
-        Err(Error::LengthMismatch { stream, expected, found })
-    }
+    if expected == found { Ok(()) } else { Err(Error::LengthMismatch { stream, expected, found }) }
 }
 
 /// Owned three-plane storage (`alloc` feature).
@@ -516,11 +512,6 @@ pub trait Weight: bytemuck::Pod + Default + core::fmt::Debug + sealed::Sealed {
     /// The weight as `f32`.
     fn to_f32(self) -> f32;
 
-    /// The weights of one block as `f32`: `src` itself for `f32`, a conversion into
-    /// `buf` for quantised types. `src.len() <= 16`.
-    #[doc(hidden)]
-    fn block_f32<'a>(src: &'a [Self], buf: &'a mut [f32; 16]) -> &'a [f32];
-
     /// Rescales one vertex's weights so they sum to one: exactly `MAX` for quantised
     /// types, within rounding for `f32`. An all-zero vertex becomes `[1, 0, …]`.
     /// Weights must already be finite and non-negative.
@@ -532,11 +523,6 @@ impl Weight for f32 {
     #[inline(always)]
     fn to_f32(self) -> f32 {
         self
-    }
-
-    #[inline(always)]
-    fn block_f32<'a>(src: &'a [Self], _buf: &'a mut [f32; 16]) -> &'a [f32] {
-        src
     }
 
     fn normalize_vertex(ws: &mut [Self]) {
@@ -567,15 +553,6 @@ macro_rules! unorm_weight {
             #[inline(always)]
             fn to_f32(self) -> f32 {
                 self.0 as f32 / $max as f32
-            }
-
-            #[inline(always)]
-            fn block_f32<'a>(src: &'a [Self], buf: &'a mut [f32; 16]) -> &'a [f32] {
-                let out = &mut buf[..src.len()];
-                for (d, s) in out.iter_mut().zip(src) {
-                    *d = s.0 as f32 / $max as f32;
-                }
-                out
             }
 
             fn normalize_vertex(ws: &mut [Self]) {
@@ -734,7 +711,8 @@ impl<'a, J: JointIndex, W: Weight> Influences<'a, J, W> {
                     return Err(Error::ZeroWeights { vertex });
                 }
                 // Written so that a NaN tolerance rejects rather than accepts.
-                if !((sum - 1.0).abs() <= tolerance) {
+                let within = (sum - 1.0).abs() <= tolerance;
+                if !within {
                     return Err(Error::WeightSum { vertex, sum });
                 }
             }
@@ -851,8 +829,7 @@ pub fn deinterleave_slots<T: Copy, const N: usize>(
     out: &mut [T],
 ) -> Result<(), Error> {
     let n = src.len();
-    let total =
-        n.checked_mul(N).ok_or(Error::SizeOverflow { vertices: n, influences: N })?;
+    let total = n.checked_mul(N).ok_or(Error::SizeOverflow { vertices: n, influences: N })?;
     check_len(Stream::Interleaved, total, out.len())?;
     if n == 0 {
         return Ok(());
@@ -864,6 +841,9 @@ pub fn deinterleave_slots<T: Copy, const N: usize>(
     }
     Ok(())
 }
+
+/// One glTF influence set: `(JOINTS_n, WEIGHTS_n)`, four per vertex.
+pub type GltfSet<'a, J, W> = (&'a [[J; 4]], &'a [[W; 4]]);
 
 /// Owned, validated influence planes (`alloc` feature): what a mesh loader keeps.
 #[cfg(feature = "alloc")]
@@ -885,7 +865,7 @@ impl<J: JointIndex, W: Weight> InfluenceBuffer<J, W> {
     /// # Errors
     /// As [`InfluenceBuffer::from_interleaved`].
     pub fn from_gltf(
-        sets: &[(&[[J; 4]], &[[W; 4]])],
+        sets: &[GltfSet<'_, J, W>],
         joint_count: usize,
         policy: WeightSumPolicy,
     ) -> Result<Self, Error> {

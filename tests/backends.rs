@@ -31,7 +31,7 @@ fn value() -> impl Strategy<Value = f32> {
     prop_oneof![
         4 => -10.0f32..10.0,
         1 => -1e-30f32..1e-30,
-        1 => (1u32..0x0080_0000).prop_map(|b| f32::from_bits(b)),
+        1 => (1u32..0x0080_0000).prop_map(f32::from_bits),
         1 => (1u32..0x0080_0000).prop_map(|b| -f32::from_bits(b)),
         1 => -1e30f32..1e30,
         1 => Just(0.0f32),

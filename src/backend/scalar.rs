@@ -12,12 +12,6 @@ use crate::streams::{JointIndex, Weight};
 pub(crate) struct Scalar;
 
 impl Scalar {
-    /// Always `Some`: scalar code runs everywhere.
-    #[inline]
-    pub(crate) fn new() -> Option<Self> {
-        Some(Self)
-    }
-
     /// Runs the kernel.
     pub(crate) fn skin<J: JointIndex, W: Weight>(self, job: &mut Job<'_, J, W>) {
         kernel::select(self, job);
@@ -35,6 +29,8 @@ impl Entry for Scalar {
 
 impl Simd for Scalar {
     const LANES: usize = 1;
+    type Idx = [u32; 1];
+    type Wts = [f32; 1];
     type F = f32;
     type M = [f32; 12];
 

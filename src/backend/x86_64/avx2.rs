@@ -5,7 +5,7 @@
 use core::arch::x86_64::*;
 
 use crate::kernel::{Entry, Job};
-use crate::lanes::Simd;
+use crate::lanes::{Gather, Simd};
 use crate::palette::JointMatrix;
 use crate::streams::{JointIndex, Weight};
 
@@ -24,8 +24,12 @@ fn transpose4x2(_proof: Avx2, a: __m256, b: __m256, c: __m256, d: __m256) -> [__
         let t1 = _mm256_unpackhi_ps(a, b);
         let t2 = _mm256_unpacklo_ps(c, d);
         let t3 = _mm256_unpackhi_ps(c, d);
-        let (t0, t1, t2, t3) =
-            (_mm256_castps_pd(t0), _mm256_castps_pd(t1), _mm256_castps_pd(t2), _mm256_castps_pd(t3));
+        let (t0, t1, t2, t3) = (
+            _mm256_castps_pd(t0),
+            _mm256_castps_pd(t1),
+            _mm256_castps_pd(t2),
+            _mm256_castps_pd(t3),
+        );
         [
             _mm256_castpd_ps(_mm256_unpacklo_pd(t0, t2)),
             _mm256_castpd_ps(_mm256_unpackhi_pd(t0, t2)),
@@ -37,6 +41,8 @@ fn transpose4x2(_proof: Avx2, a: __m256, b: __m256, c: __m256, d: __m256) -> [__
 
 impl Simd for Avx2 {
     const LANES: usize = 8;
+    type Idx = [u32; 8];
+    type Wts = [f32; 8];
     type F = __m256;
     type M = (__m256, __m128);
 
@@ -89,6 +95,20 @@ impl Simd for Avx2 {
         unsafe { (_mm256_loadu_ps(r[0].as_ptr()), _mm_load_ps(r[2].as_ptr())) }
     }
     #[inline(always)]
+    fn gather<const K: usize>(
+        self,
+        g: &Gather<'_, [u32; 8], K>,
+        k: usize,
+        i: usize,
+    ) -> (__m256, __m128) {
+        // SAFETY: `Gather` guarantees the offset addresses a whole 48-byte entry inside
+        // the palette (16-byte aligned); the token proves AVX.
+        unsafe {
+            let m = g.palette().as_ptr().cast::<u8>().add(g.offset(k, i)).cast::<f32>();
+            (_mm256_loadu_ps(m), _mm_load_ps(m.add(8)))
+        }
+    }
+    #[inline(always)]
     fn mat_scale(self, m: (__m256, __m128), w: f32) -> (__m256, __m128) {
         // SAFETY: the token proves AVX2.
         unsafe { (_mm256_mul_ps(m.0, _mm256_set1_ps(w)), _mm_mul_ps(m.1, _mm_set1_ps(w))) }
@@ -100,22 +120,33 @@ impl Simd for Avx2 {
     }
     #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> (__m256, __m128)) -> [__m256; 12] {
-        let m: [(__m256, __m128); 8] = core::array::from_fn(&mut f);
+        let m = [f(0), f(1), f(2), f(3), f(4), f(5), f(6), f(7)];
         // Rows 0–1: vertex i is [row0 | row1]; transposing vertices 0–3 and 4–7 in lane
         // gives [row0 col c | row1 col c] per group; a permute joins the groups.
         let a = transpose4x2(self, m[0].0, m[1].0, m[2].0, m[3].0);
         let b = transpose4x2(self, m[4].0, m[5].0, m[6].0, m[7].0);
         // SAFETY: the token proves AVX2.
         unsafe {
-            let r0: [__m256; 4] =
-                core::array::from_fn(|c| _mm256_permute2f128_ps::<0x20>(a[c], b[c]));
-            let r1: [__m256; 4] =
-                core::array::from_fn(|c| _mm256_permute2f128_ps::<0x31>(a[c], b[c]));
             // Row 2: pair vertex i with vertex i + 4, then one in-lane transpose.
-            let p: [__m256; 4] = core::array::from_fn(|i| _mm256_set_m128(m[i + 4].1, m[i].1));
-            let r2 = transpose4x2(self, p[0], p[1], p[2], p[3]);
+            let r2 = transpose4x2(
+                self,
+                _mm256_set_m128(m[4].1, m[0].1),
+                _mm256_set_m128(m[5].1, m[1].1),
+                _mm256_set_m128(m[6].1, m[2].1),
+                _mm256_set_m128(m[7].1, m[3].1),
+            );
             [
-                r0[0], r0[1], r0[2], r0[3], r1[0], r1[1], r1[2], r1[3], r2[0], r2[1], r2[2],
+                _mm256_permute2f128_ps::<0x20>(a[0], b[0]),
+                _mm256_permute2f128_ps::<0x20>(a[1], b[1]),
+                _mm256_permute2f128_ps::<0x20>(a[2], b[2]),
+                _mm256_permute2f128_ps::<0x20>(a[3], b[3]),
+                _mm256_permute2f128_ps::<0x31>(a[0], b[0]),
+                _mm256_permute2f128_ps::<0x31>(a[1], b[1]),
+                _mm256_permute2f128_ps::<0x31>(a[2], b[2]),
+                _mm256_permute2f128_ps::<0x31>(a[3], b[3]),
+                r2[0],
+                r2[1],
+                r2[2],
                 r2[3],
             ]
         }

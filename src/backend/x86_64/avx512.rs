@@ -6,7 +6,7 @@
 use core::arch::x86_64::*;
 
 use crate::kernel::{Entry, Job};
-use crate::lanes::Simd;
+use crate::lanes::{Gather, Simd};
 use crate::palette::JointMatrix;
 use crate::streams::{JointIndex, Weight};
 
@@ -37,6 +37,8 @@ fn transpose4x4(_proof: Avx512, a: __m512, b: __m512, c: __m512, d: __m512) -> [
 
 impl Simd for Avx512 {
     const LANES: usize = 16;
+    type Idx = [u32; 16];
+    type Wts = [f32; 16];
     type F = __m512;
     type M = __m512;
 
@@ -88,6 +90,15 @@ impl Simd for Avx512 {
         unsafe { _mm512_maskz_loadu_ps(0x0fff, m.rows[0].as_ptr()) }
     }
     #[inline(always)]
+    fn gather<const K: usize>(self, g: &Gather<'_, [u32; 16], K>, k: usize, i: usize) -> __m512 {
+        // SAFETY: `Gather` guarantees the offset addresses a whole 48-byte entry inside
+        // the palette; the mask reads exactly those 12 floats. The token proves AVX-512F.
+        unsafe {
+            let m = g.palette().as_ptr().cast::<u8>().add(g.offset(k, i)).cast::<f32>();
+            _mm512_maskz_loadu_ps(0x0fff, m)
+        }
+    }
+    #[inline(always)]
     fn mat_scale(self, m: __m512, w: f32) -> __m512 {
         // SAFETY: the token proves AVX-512F.
         unsafe { _mm512_mul_ps(m, _mm512_set1_ps(w)) }
@@ -99,13 +110,32 @@ impl Simd for Avx512 {
     }
     #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> __m512) -> [__m512; 12] {
-        let m: [__m512; 16] = core::array::from_fn(&mut f);
+        let m = [
+            f(0),
+            f(1),
+            f(2),
+            f(3),
+            f(4),
+            f(5),
+            f(6),
+            f(7),
+            f(8),
+            f(9),
+            f(10),
+            f(11),
+            f(12),
+            f(13),
+            f(14),
+            f(15),
+        ];
         // Stage 1: g[grp][c] has, in 128-bit block q, column c of row q for the four
         // vertices of group grp (block 3 is padding).
-        let g: [[__m512; 4]; 4] = core::array::from_fn(|grp| {
-            let v = &m[4 * grp..4 * grp + 4];
-            transpose4x4(self, v[0], v[1], v[2], v[3])
-        });
+        let g = [
+            transpose4x4(self, m[0], m[1], m[2], m[3]),
+            transpose4x4(self, m[4], m[5], m[6], m[7]),
+            transpose4x4(self, m[8], m[9], m[10], m[11]),
+            transpose4x4(self, m[12], m[13], m[14], m[15]),
+        ];
         let mut out = [m[0]; 12];
         // SAFETY: the token proves AVX-512F.
         unsafe {

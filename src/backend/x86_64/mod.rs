@@ -46,13 +46,7 @@ macro_rules! token_entry {
 
         impl Entry for $token {
             #[inline]
-            fn call<
-                J: JointIndex,
-                W: Weight,
-                const K: usize,
-                const N: bool,
-                const T: bool,
-            >(
+            fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
                 self,
                 job: &mut Job<'_, J, W>,
             ) {

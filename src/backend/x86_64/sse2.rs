@@ -4,7 +4,7 @@
 use core::arch::x86_64::*;
 
 use crate::kernel::{Entry, Job};
-use crate::lanes::Simd;
+use crate::lanes::{Gather, Simd};
 use crate::palette::JointMatrix;
 use crate::streams::{JointIndex, Weight};
 
@@ -29,6 +29,8 @@ pub(super) fn transpose4(a: __m128, b: __m128, c: __m128, d: __m128) -> [__m128;
 
 impl Simd for Sse2 {
     const LANES: usize = 4;
+    type Idx = [u32; 4];
+    type Wts = [f32; 4];
     type F = __m128;
     type M = [__m128; 3];
 
@@ -76,14 +78,34 @@ impl Simd for Sse2 {
     fn mat_load(self, m: &JointMatrix) -> [__m128; 3] {
         // SAFETY: each row is 4 floats at a 16-byte aligned address (JointMatrix is
         // `align(16)` and rows sit at offsets 0, 16, 32).
-        m.rows.each_ref().map(|r| unsafe { _mm_load_ps(r.as_ptr()) })
+        unsafe {
+            [
+                _mm_load_ps(m.rows[0].as_ptr()),
+                _mm_load_ps(m.rows[1].as_ptr()),
+                _mm_load_ps(m.rows[2].as_ptr()),
+            ]
+        }
+    }
+    #[inline(always)]
+    fn gather<const K: usize>(
+        self,
+        g: &Gather<'_, [u32; 4], K>,
+        k: usize,
+        i: usize,
+    ) -> [__m128; 3] {
+        // SAFETY: `Gather` guarantees the offset addresses a whole entry inside the
+        // palette; entries are 16-byte aligned, so each row load is aligned.
+        unsafe {
+            let m = g.palette().as_ptr().cast::<u8>().add(g.offset(k, i)).cast::<f32>();
+            [_mm_load_ps(m), _mm_load_ps(m.add(4)), _mm_load_ps(m.add(8))]
+        }
     }
     #[inline(always)]
     fn mat_scale(self, m: [__m128; 3], w: f32) -> [__m128; 3] {
         // SAFETY: SSE2 is part of the x86_64 baseline.
         unsafe {
             let w = _mm_set1_ps(w);
-            m.map(|r| _mm_mul_ps(r, w))
+            [_mm_mul_ps(m[0], w), _mm_mul_ps(m[1], w), _mm_mul_ps(m[2], w)]
         }
     }
     #[inline(always)]

@@ -1,0 +1,175 @@
+//! aarch64 NEON (Advanced SIMD): 4 lanes. The blended matrix is three `float32x4_t`
+//! rows; a block's four matrices are transposed row by row with `trn1`/`trn2` on 32-bit
+//! lanes followed by `zip1`/`zip2` on 64-bit lanes.
+//!
+//! NEON is part of the aarch64 baseline, so the token exists whenever the target has the
+//! `neon` feature (every standard aarch64 target does); there is nothing to detect.
+//!
+//! # Why this backend is bit-exact
+//! On aarch64, Advanced SIMD floating point is full IEEE-754 binary32: `fadd`, `fmul`,
+//! `fdiv` and `fsqrt` round once to nearest even and keep denormals, because `FPCR.FZ`
+//! (flush-to-zero) is off by default and nothing in this crate turns it on. So it falls
+//! under the crate's bit-exact contract like SSE2. Multiplies and adds are separate
+//! instructions (`vmulq_f32` then `vaddq_f32`); `vfmaq_f32` and `vmlaq_f32` are never
+//! used, since either may become a fused `fmla`.
+//!
+//! 32-bit ARM NEON (ARMv7 `vadd.f32` and friends) is different: it always flushes
+//! denormals to zero and has no vector division or square root, so it could not meet the
+//! contract and this backend is compiled for aarch64 only.
+
+use core::arch::aarch64::*;
+
+use crate::kernel::{Entry, Job};
+use crate::lanes::Simd;
+use crate::palette::JointMatrix;
+use crate::streams::{JointIndex, Weight};
+
+/// Proof that NEON is available (it is on every aarch64 target with the `neon`
+/// feature, which is the default).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Neon(());
+
+impl Neon {
+    /// The token, if the target has NEON (a compile-time fact on aarch64).
+    #[inline]
+    pub(crate) fn new() -> Option<Self> {
+        if cfg!(target_feature = "neon") { Some(Self(())) } else { None }
+    }
+
+    /// Runs the kernel.
+    #[inline]
+    pub(crate) fn skin<J: JointIndex, W: Weight>(self, job: &mut Job<'_, J, W>) {
+        crate::kernel::select(self, job);
+    }
+}
+
+impl Entry for Neon {
+    #[inline]
+    fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
+        self,
+        job: &mut Job<'_, J, W>,
+    ) {
+        // SAFETY: a token exists only when `new` saw the `neon` target feature (its field
+        // is private), so the CPU can run `entry`'s target feature.
+        unsafe { entry::<J, W, K, N, T>(self, job) }
+    }
+}
+
+#[target_feature(enable = "neon")]
+fn entry<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
+    s: Neon,
+    job: &mut Job<'_, J, W>,
+) {
+    crate::kernel::run::<Neon, J, W, K, N, T>(s, job);
+}
+
+/// 4×4 transpose of `[a, b, c, d]` (rows) into columns. Takes the token as proof of
+/// NEON.
+#[inline(always)]
+fn transpose4(
+    _: Neon,
+    a: float32x4_t,
+    b: float32x4_t,
+    c: float32x4_t,
+    d: float32x4_t,
+) -> [float32x4_t; 4] {
+    // SAFETY: the `Neon` argument proves NEON is available.
+    unsafe {
+        let t0 = vtrn1q_f32(a, b); // a0 b0 a2 b2
+        let t1 = vtrn2q_f32(a, b); // a1 b1 a3 b3
+        let t2 = vtrn1q_f32(c, d); // c0 d0 c2 d2
+        let t3 = vtrn2q_f32(c, d); // c1 d1 c3 d3
+        let (t0, t1) = (vreinterpretq_f64_f32(t0), vreinterpretq_f64_f32(t1));
+        let (t2, t3) = (vreinterpretq_f64_f32(t2), vreinterpretq_f64_f32(t3));
+        [
+            vreinterpretq_f32_f64(vzip1q_f64(t0, t2)), // a0 b0 c0 d0
+            vreinterpretq_f32_f64(vzip1q_f64(t1, t3)), // a1 b1 c1 d1
+            vreinterpretq_f32_f64(vzip2q_f64(t0, t2)), // a2 b2 c2 d2
+            vreinterpretq_f32_f64(vzip2q_f64(t1, t3)), // a3 b3 c3 d3
+        ]
+    }
+}
+
+impl Simd for Neon {
+    const LANES: usize = 4;
+    type Idx = [u32; 4];
+    type Wts = [f32; 4];
+    type F = float32x4_t;
+    type M = [float32x4_t; 3];
+
+    #[inline(always)]
+    fn load(self, src: &[f32]) -> float32x4_t {
+        let src = &src[..4];
+        // SAFETY: `src` has 4 floats; `ld1` has no alignment requirement beyond `f32`'s.
+        unsafe { vld1q_f32(src.as_ptr()) }
+    }
+    #[inline(always)]
+    fn store(self, v: float32x4_t, dst: &mut [f32]) {
+        let dst = &mut dst[..4];
+        // SAFETY: `dst` has room for 4 floats; `st1` has no alignment requirement beyond
+        // `f32`'s.
+        unsafe { vst1q_f32(dst.as_mut_ptr(), v) }
+    }
+    #[inline(always)]
+    fn add(self, a: float32x4_t, b: float32x4_t) -> float32x4_t {
+        // SAFETY: the token proves NEON is available.
+        unsafe { vaddq_f32(a, b) }
+    }
+    #[inline(always)]
+    fn mul(self, a: float32x4_t, b: float32x4_t) -> float32x4_t {
+        // SAFETY: the token proves NEON is available.
+        unsafe { vmulq_f32(a, b) }
+    }
+    #[inline(always)]
+    fn div(self, a: float32x4_t, b: float32x4_t) -> float32x4_t {
+        // SAFETY: the token proves NEON is available (`fdiv` is IEEE division).
+        unsafe { vdivq_f32(a, b) }
+    }
+    #[inline(always)]
+    fn sqrt(self, a: float32x4_t) -> float32x4_t {
+        // SAFETY: the token proves NEON is available (`fsqrt` is the IEEE square root).
+        unsafe { vsqrtq_f32(a) }
+    }
+    #[inline(always)]
+    fn select_positive(self, test: float32x4_t, a: float32x4_t, b: float32x4_t) -> float32x4_t {
+        // SAFETY: the token proves NEON is available.
+        unsafe {
+            // `fcmgt` is false for NaN, so NaN tests pick `b`.
+            let m = vcgtq_f32(test, vdupq_n_f32(0.0));
+            vbslq_f32(m, a, b)
+        }
+    }
+    #[inline(always)]
+    fn mat_load(self, m: &JointMatrix) -> [float32x4_t; 3] {
+        // SAFETY: each row is 4 contiguous floats inside `m`; `ld1` needs no more than
+        // `f32` alignment (rows are in fact 16-byte aligned).
+        unsafe {
+            [
+                vld1q_f32(m.rows[0].as_ptr()),
+                vld1q_f32(m.rows[1].as_ptr()),
+                vld1q_f32(m.rows[2].as_ptr()),
+            ]
+        }
+    }
+    #[inline(always)]
+    fn mat_scale(self, m: [float32x4_t; 3], w: f32) -> [float32x4_t; 3] {
+        // SAFETY: the token proves NEON is available.
+        unsafe {
+            let w = vdupq_n_f32(w);
+            [vmulq_f32(m[0], w), vmulq_f32(m[1], w), vmulq_f32(m[2], w)]
+        }
+    }
+    #[inline(always)]
+    fn mat_add(self, a: [float32x4_t; 3], b: [float32x4_t; 3]) -> [float32x4_t; 3] {
+        // SAFETY: the token proves NEON is available.
+        unsafe { [vaddq_f32(a[0], b[0]), vaddq_f32(a[1], b[1]), vaddq_f32(a[2], b[2])] }
+    }
+    #[inline(always)]
+    fn transpose(self, mut f: impl FnMut(usize) -> [float32x4_t; 3]) -> [float32x4_t; 12] {
+        let m = [f(0), f(1), f(2), f(3)];
+        let [c0, c1, c2, c3] = transpose4(self, m[0][0], m[1][0], m[2][0], m[3][0]);
+        let [c4, c5, c6, c7] = transpose4(self, m[0][1], m[1][1], m[2][1], m[3][1]);
+        let [c8, c9, c10, c11] = transpose4(self, m[0][2], m[1][2], m[2][2], m[3][2]);
+        [c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11]
+    }
+}
