@@ -130,6 +130,6 @@ impl<'p, I: Copy + Default + AsRef<[u32]> + AsMut<[u32]>, const K: usize> Gather
     /// The matrix of slot `k`, lane `i` (bounds-checked; never fails).
     #[inline(always)]
     pub(crate) fn matrix(&self, k: usize, i: usize) -> &'p JointMatrix {
-        &self.palette[self.offset(k, i) / STRIDE as usize]
+        &self.palette()[self.offset(k, i) / STRIDE as usize]
     }
 }

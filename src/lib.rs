@@ -1,4 +1,58 @@
-//! placeholder
+//! Linear blend skinning on the CPU, bit-identical on every backend.
+//!
+//! For every vertex, `x = Σ_k w_k · K[j_k] · X`: the bind-pose vertex `X` is moved by the
+//! skinning matrices `K_i = C_i · B_i⁻¹` of the joints that influence it, blended by their
+//! weights. This crate computes the palette `K` once per frame ([`skeleton`]) and applies
+//! it to structure-of-arrays vertex streams ([`skin`]) with one kernel written over a lane
+//! abstraction and compiled for scalar, SSE2, AVX2, AVX-512, NEON, wasm simd128 and
+//! `core::simd` ([`Backend`]). Every backend follows the same arithmetic order, so every
+//! backend returns the same bits.
+//!
+//! # Pipeline
+//! - [`math`]: axis-angle rotations R(ω), rotation about a point A(ω, P), rotation about a
+//!   rotated axis, intrinsic and extrinsic chains.
+//! - [`skeleton`]: hierarchies, inverse bind matrices, local → model → palette
+//!   (C_i = C_parent·L_i, K_i = C_i·B_i⁻¹) and articulated bodies (A_i = A_parent·A(ω_i, P_i)).
+//! - [`palette`]: the [`JointMatrix`] layout the kernels read.
+//! - [`streams`]: vertex planes, influence planes, validation and conversions.
+//! - [`skin`] / [`Backend::skin`]: the kernel.
+//!
+//! # Example
+//! ```
+//! use glam::{Affine3A, Vec3};
+//! use skinning::*;
+//! // Joint 1 is lifted by one unit; the middle vertex is half on each joint.
+//! let palette = [JointMatrix::IDENTITY, JointMatrix::from(Affine3A::from_translation(Vec3::Y))];
+//! let (x, y, z) = ([0.0f32, 1.0, 2.0], [0.0f32; 3], [0.0f32; 3]);
+//! let (j0, w0) = ([0u16, 0, 1], [1.0f32, 0.5, 1.0]);
+//! let (j1, w1) = ([0u16, 1, 1], [0.0f32, 0.5, 0.0]);
+//! let infl = Influences::new(&[&j0, &j1], &[&w0, &w1], 2, WeightSumPolicy::DEFAULT)?;
+//! let (mut ox, mut oy, mut oz) = ([0.0f32; 3], [0.0f32; 3], [0.0f32; 3]);
+//! skin(
+//!     &palette,
+//!     &infl,
+//!     &SkinInput::new(Vec3Planes::new(&x, &y, &z)?),
+//!     &mut SkinOutput::new(Vec3PlanesMut::new(&mut ox, &mut oy, &mut oz)?),
+//!     SkinOptions::default(),
+//! )?;
+//! assert_eq!(oy, [0.0, 0.5, 1.0]);
+//! # Ok::<(), skinning::Error>(())
+//! ```
+//!
+//! # The arithmetic contract
+//! Stated once, in the kernel's documentation and in ARCHITECTURE.md/README.md: weights
+//! dequantised by one IEEE division; the 12 matrix elements blended in slot order with
+//! each product rounded before its sum; positions `((m0·x + m1·y) + m2·z) + t`;
+//! directions without `t`; optional renormalisation by IEEE `sqrt` and division; tangent w
+//! copied; no fused multiply-add anywhere. Any NaN compares equal to any NaN.
+//!
+//! # Features
+//! - `std` (default): run-time CPU detection on x86_64; implies `alloc`.
+//! - `alloc`: owned buffers ([`Vec3Buffer`], [`InfluenceBuffer`], `skeleton::OwnedSkeleton`).
+//! - `libm`: float math through libm even with `std`.
+//! - `nightly`: the `core::simd` backend.
+//!
+//! MSRV: 1.89.
 #![no_std]
 #![cfg_attr(feature = "nightly", feature(portable_simd))]
 
@@ -19,6 +73,10 @@ mod backend;
 mod dispatch;
 mod kernel;
 mod lanes;
+
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
 
 pub use dispatch::{Backend, SkinInput, SkinOptions, SkinOutput, skin};
 pub use error::{Error, Stream};

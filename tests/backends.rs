@@ -176,13 +176,15 @@ macro_rules! backend_tests {
                 b.is_available()
             }
 
-            proptest! {
-                #[test]
-                fn bit_identical_to_scalar(c in case()) {
-                    if available() {
-                        check($backend, &c)?;
-                    }
+            #[test]
+            fn bit_identical_to_scalar() {
+                // Checked before any case is generated: a missing backend costs nothing.
+                if !available() {
+                    return;
                 }
+                proptest!(|(c in case())| {
+                    check($backend, &c)?;
+                });
             }
 
             #[test]

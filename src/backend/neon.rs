@@ -20,7 +20,7 @@
 use core::arch::aarch64::*;
 
 use crate::kernel::{Entry, Job};
-use crate::lanes::Simd;
+use crate::lanes::{Gather, Simd};
 use crate::palette::JointMatrix;
 use crate::streams::{JointIndex, Weight};
 
@@ -149,6 +149,21 @@ impl Simd for Neon {
                 vld1q_f32(m.rows[1].as_ptr()),
                 vld1q_f32(m.rows[2].as_ptr()),
             ]
+        }
+    }
+    #[inline(always)]
+    fn gather<const K: usize>(
+        self,
+        g: &Gather<'_, [u32; 4], K>,
+        k: usize,
+        i: usize,
+    ) -> [float32x4_t; 3] {
+        // SAFETY: `Gather` guarantees the offset addresses a whole 48-byte entry inside
+        // the palette, so the three 4-float rows at +0, +16 and +32 bytes are in bounds;
+        // `ld1` needs no more than `f32` alignment (entries are 16-byte aligned).
+        unsafe {
+            let m = g.palette().as_ptr().cast::<u8>().add(g.offset(k, i)).cast::<f32>();
+            [vld1q_f32(m), vld1q_f32(m.add(4)), vld1q_f32(m.add(8))]
         }
     }
     #[inline(always)]

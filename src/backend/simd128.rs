@@ -19,7 +19,7 @@
 use core::arch::wasm32::*;
 
 use crate::kernel::{Entry, Job};
-use crate::lanes::Simd;
+use crate::lanes::{Gather, Simd};
 use crate::palette::JointMatrix;
 use crate::streams::{JointIndex, Weight};
 
@@ -78,6 +78,8 @@ fn transpose4(a: v128, b: v128, c: v128, d: v128) -> [v128; 4] {
 
 impl Simd for Simd128 {
     const LANES: usize = 4;
+    type Idx = [u32; 4];
+    type Wts = [f32; 4];
     type F = v128;
     type M = [v128; 3];
 
@@ -127,6 +129,20 @@ impl Simd for Simd128 {
                 v128_load(r[0].as_ptr().cast::<v128>()),
                 v128_load(r[1].as_ptr().cast::<v128>()),
                 v128_load(r[2].as_ptr().cast::<v128>()),
+            ]
+        }
+    }
+    #[inline(always)]
+    fn gather<const K: usize>(self, g: &Gather<'_, [u32; 4], K>, k: usize, i: usize) -> [v128; 3] {
+        // SAFETY: `Gather` guarantees the offset addresses a whole 48-byte entry inside
+        // the palette, so the three 16-byte rows at +0, +16 and +32 bytes are in bounds;
+        // `v128_load` has no alignment requirement.
+        unsafe {
+            let m = g.palette().as_ptr().cast::<u8>().add(g.offset(k, i));
+            [
+                v128_load(m.cast::<v128>()),
+                v128_load(m.add(16).cast::<v128>()),
+                v128_load(m.add(32).cast::<v128>()),
             ]
         }
     }
