@@ -35,7 +35,8 @@ fn run() -> f32 {
         Err(_) => return f32::NAN,
     };
     let (mut ox, mut oy, mut oz) = ([0f32; 6], [0f32; 6], [0f32; 6]);
-    let (Ok(p), Ok(o)) = (Vec3Planes::new(&x, &y, &z), Vec3PlanesMut::new(&mut ox, &mut oy, &mut oz))
+    let (Ok(p), Ok(o)) =
+        (Vec3Planes::new(&x, &y, &z), Vec3PlanesMut::new(&mut ox, &mut oy, &mut oz))
     else {
         return f32::NAN;
     };
