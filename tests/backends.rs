@@ -2,7 +2,7 @@
 //! reach every lane width, tail length, slice offset, slot count, joint and weight type
 //! and stream combination, with values from denormal to 1e30.
 //!
-//! One generic body, expanded once per backend. A backend this machine cannot run is
+//! One generic body, expanded once per backend other than scalar, the reference. A backend this machine cannot run is
 //! reported as skipped on stderr, never silently passed. `PROPTEST_CASES` sets the case
 //! count (CI raises it to 10,000).
 
@@ -163,6 +163,18 @@ fn check(backend: Backend, c: &Case) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// The proptest configuration, with `PROPTEST_CASES` read here: proptest ignores its
+/// environment variables on wasm32 (`contextualize_config` is a no-op there). Failure
+/// persistence is off (the failing case is printed; integration tests have no source
+/// file proptest could find to place a regressions file beside).
+fn config() -> ProptestConfig {
+    let mut c = ProptestConfig { failure_persistence: None, ..ProptestConfig::default() };
+    if let Some(n) = std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()) {
+        c.cases = n;
+    }
+    c
+}
+
 macro_rules! backend_tests {
     ($($name:ident => $backend:expr),* $(,)?) => {$(
         mod $name {
@@ -182,7 +194,7 @@ macro_rules! backend_tests {
                 if !available() {
                     return;
                 }
-                proptest!(|(c in case())| {
+                proptest!(config(), |(c in case())| {
                     check($backend, &c)?;
                 });
             }
@@ -226,7 +238,6 @@ macro_rules! backend_tests {
 }
 
 backend_tests! {
-    scalar => Backend::Scalar,
     sse2 => Backend::Sse2,
     avx2 => Backend::Avx2,
     avx512 => Backend::Avx512,
