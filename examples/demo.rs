@@ -109,7 +109,7 @@ fn names(backends: impl Iterator<Item = Backend>) -> String {
 /// A backend by name, if it exists and can run here.
 fn parse_backend(name: &str) -> Result<Backend, String> {
     let wanted = name.to_ascii_lowercase();
-    let Some(backend) = Backend::ALL.into_iter().find(|b| b.name() == wanted) else {
+    let Ok(backend) = wanted.parse::<Backend>() else {
         return Err(format!(
             "--backend: unknown backend `{name}`; known: {}",
             names(Backend::ALL.into_iter())

@@ -194,6 +194,19 @@ impl Backend {
     }
 }
 
+impl core::str::FromStr for Backend {
+    type Err = Error;
+
+    /// Parses a [`Backend::name`] (`"avx2"`); an unknown name is
+    /// [`Error::BackendUnavailable`] with the name `"unknown"`.
+    fn from_str(s: &str) -> Result<Self, Error> {
+        Backend::ALL
+            .into_iter()
+            .find(|b| b.name() == s)
+            .ok_or(Error::BackendUnavailable { backend: "unknown" })
+    }
+}
+
 impl core::fmt::Display for Backend {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.write_str(self.name())
