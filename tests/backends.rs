@@ -22,6 +22,7 @@ struct Case {
     normals: bool,
     tangents: bool,
     renormalize: bool,
+    /// Which joint/weight type pair (see [`outputs`]): `types.1` in 0..3.
     types: (u8, u8),
 }
 
@@ -131,14 +132,15 @@ fn run<J: JointIndex, W: Weight + FromRaw>(
     out.to_vec()
 }
 
+/// Three type pairs cover both joint types and all three weight types. The joint type
+/// only enters the block's offset computation and the weight type only its weight
+/// conversion, independently of each other, so the remaining pairings would add compile
+/// time (32 kernel instances per pair and backend) without adding a code path.
 fn outputs(backend: Backend, c: &Case) -> Vec<Vec<f32>> {
-    match c.types {
-        (0, 0) => run::<u8, f32>(backend, c, |j| j as u8),
-        (0, 1) => run::<u8, Unorm8>(backend, c, |j| j as u8),
-        (0, _) => run::<u8, Unorm16>(backend, c, |j| j as u8),
-        (_, 0) => run::<u16, f32>(backend, c, |j| j),
-        (_, 1) => run::<u16, Unorm8>(backend, c, |j| j),
-        (_, _) => run::<u16, Unorm16>(backend, c, |j| j),
+    match c.types.1 {
+        0 => run::<u16, f32>(backend, c, |j| j),
+        1 => run::<u8, Unorm8>(backend, c, |j| j as u8),
+        _ => run::<u8, Unorm16>(backend, c, |j| j as u8),
     }
 }
 
