@@ -1,101 +1,351 @@
-//! Untrusted skinning: arbitrary bytes become a vertex count, influence planes of every
-//! joint and weight type, a palette and optional streams, pushed through the validating
-//! API. It must never panic; when a call succeeds, every available backend must give
-//! the same bits as scalar.
+//! Untrusted skinning: arbitrary bytes become a vertex count, 0…9 influence slots of
+//! every joint type (`u8`, `u16`) and weight type (`f32`, `Unorm8`, `Unorm16`), a
+//! palette, optional normals and tangents and the options, pushed through the
+//! validating API (`Influences::new`, `Vec3Planes::new`, …, `Backend::skin`, `skin`).
+//!
+//! Checked on every input:
+//! * nothing panics;
+//! * `Influences::new` returns exactly the documented first error, or succeeds with the
+//!   right `len`, `slots` and `max_joint`;
+//! * a `skin` call fails exactly when some stream length, missing input or the palette
+//!   justifies it, every backend (and `skin`) with the same error, and then no output
+//!   plane is touched (all are prefilled with a sentinel);
+//! * on success every available backend and `skin` write every requested output
+//!   element with the bits of the arithmetic contract (a reference model, so scalar is
+//!   checked too, and an element left unwritten shows up as the sentinel), tangent w
+//!   copied bit for bit, and no unrequested plane touched;
+//! * unavailable backends report `BackendUnavailable` and write nothing.
+//!
+//! Every plane (inputs, outputs, joints, weights, the palette) is its own heap block of
+//! exactly its length, so a read or write past its end is caught by AddressSanitizer.
+//!
+//! # Input encoding (little-endian; reads past the end give zeros)
+//! ```text
+//! u8   types: bit 0 = u16 joints; (types >> 1) % 3 = f32 / Unorm8 / Unorm16 weights
+//! u8   n = byte % 101 vertices
+//! u8   slots = byte % 10 (0 and 9 are invalid on purpose)
+//! u16  flags (see the FLAG_ constants)
+//! u16  joint_count (usize::MAX with FLAG_HUGE_JOINT_COUNT)
+//! u16  palette length, mod 300 (mod 65,537 with FLAG_BIG_PALETTE)
+//! u8   d = byte % 9 distinct palette matrices, then d × 12 floats (rows of [K | t]):
+//!      raw f32 with FLAG_RAW_PALETTE, else small (i16 / 256). palette[i] is
+//!      mats[i % d] with i·(r + 1)/64 added to row r's t, so every entry differs
+//!      (d = 0: pure translations by i)
+//! [f32 tolerance, if FLAG_CUSTOM_TOLERANCE]
+//! [u8 which = byte % 43, u8 sign, if FLAG_PERTURB: one plane one element longer
+//!  (sign bit 0 clear) or shorter; see `Perturb`]
+//! per slot: joint plane (u8 or u16 each; reduced mod joint_count + 1 unless
+//!           FLAG_RAW_JOINTS), then per slot: weight plane (raw f32 bits with
+//!           FLAG_RAW_WEIGHTS, else byte / 255; u8 / u16 for the quantised types)
+//! 10 input planes: positions x y z, normals x y z, tangents x y z w (raw f32 with
+//!           FLAG_RAW_VERTICES, else small)
+//! ```
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 use skinning::*;
+use skinning_fuzz::{
+    Bytes, FuzzJoint, FuzzWeight, assert_result, exact, exact_filled, expected_influences,
+    max_joint, reference_skin, same, same_error, untouched,
+};
 
-/// Reads little-endian values off the input, then zeros once it runs out.
-struct Bytes<'a>(&'a [u8]);
-impl Bytes<'_> {
-    fn u8(&mut self) -> u8 {
-        let (&b, rest) = self.0.split_first().unwrap_or((&0, &[]));
-        self.0 = rest;
-        b
+const FLAG_SUM_CHECKED: u16 = 1 << 0;
+const FLAG_CUSTOM_TOLERANCE: u16 = 1 << 1;
+const FLAG_NORMALS_IN: u16 = 1 << 2;
+const FLAG_NORMALS_OUT: u16 = 1 << 3;
+const FLAG_TANGENTS_IN: u16 = 1 << 4;
+const FLAG_TANGENTS_OUT: u16 = 1 << 5;
+const FLAG_RENORMALIZE: u16 = 1 << 6;
+const FLAG_PERTURB: u16 = 1 << 7;
+const FLAG_RAW_JOINTS: u16 = 1 << 8;
+const FLAG_RAW_WEIGHTS: u16 = 1 << 9;
+const FLAG_RAW_PALETTE: u16 = 1 << 10;
+const FLAG_RAW_VERTICES: u16 = 1 << 11;
+const FLAG_HUGE_JOINT_COUNT: u16 = 1 << 12;
+const FLAG_BIG_PALETTE: u16 = 1 << 13;
+
+/// Two sentinels, alternated between runs: an element a backend forgot to write keeps
+/// one of them, which no reference value matches (and the two runs then disagree).
+const SENTINELS: [f32; 2] = [f32::from_bits(0x7f12_3456), f32::from_bits(0xc2bd_cafe)];
+
+/// Which plane gets one element more or less: 0..8 joint plane k, 8..16 weight plane k,
+/// 16..26 one input plane, 26..36 one output plane, 36..39 a whole input stream
+/// (positions, normals, tangents), 39..42 a whole output stream, 42 one weight plane
+/// too many or too few (slot count mismatch).
+#[derive(Clone, Copy)]
+struct Perturb {
+    which: usize,
+    longer: bool,
+}
+
+impl Perturb {
+    fn len(self, target: usize, n: usize) -> usize {
+        if self.which != target {
+            n
+        } else if self.longer || n == 0 {
+            n + 1
+        } else {
+            n - 1
+        }
     }
-    fn u16(&mut self) -> u16 {
-        u16::from_le_bytes([self.u8(), self.u8()])
-    }
-    fn f32(&mut self) -> f32 {
-        f32::from_le_bytes([self.u8(), self.u8(), self.u8(), self.u8()])
+    /// Length of input (`out == false`) or output plane `i` of the ten.
+    fn plane(self, out: bool, i: usize, n: usize) -> usize {
+        let (single, stream) = if out { (26, 39) } else { (16, 36) };
+        let s = stream + [0, 0, 0, 1, 1, 1, 2, 2, 2, 2][i];
+        self.len(s, self.len(single + i, n))
     }
 }
 
-fn run<J: JointIndex, W: Weight>(
-    b: &mut Bytes<'_>,
-    joint: impl Fn(&mut Bytes<'_>) -> J,
-    weight: impl Fn(&mut Bytes<'_>) -> W,
-) {
-    let n = usize::from(b.u8() % 80);
-    let slots = usize::from(b.u8() % 10); // 0 and 9 are invalid on purpose
-    let joint_count = usize::from(b.u8());
-    let pal_len = usize::from(b.u8() % 64);
-    let flags = b.u8();
-    let lens: Vec<usize> = (0..slots).map(|_| if flags & 0x80 != 0 { n + (b.u8() % 2) as usize } else { n }).collect();
-    let joints: Vec<Vec<J>> = lens.iter().map(|&l| (0..l).map(|_| joint(b)).collect()).collect();
-    let weights: Vec<Vec<W>> = lens.iter().map(|_| (0..n).map(|_| weight(b)).collect()).collect();
-    let palette: Vec<JointMatrix> =
-        (0..pal_len).map(|_| JointMatrix::from_rows(core::array::from_fn(|_| core::array::from_fn(|_| b.f32())))).collect();
-    let planes: Vec<Vec<f32>> = (0..10).map(|_| (0..n).map(|_| b.f32()).collect()).collect();
-    let jp: Vec<&[J]> = joints.iter().map(|v| v.as_slice()).collect();
-    let wp: Vec<&[W]> = weights.iter().map(|v| v.as_slice()).collect();
-    let policy = if flags & 1 != 0 { WeightSumPolicy::DEFAULT } else { WeightSumPolicy::Unchecked };
-    let Ok(infl) = Influences::new(&jp, &wp, joint_count, policy) else { return };
-    let normals = flags & 2 != 0;
-    let tangents = flags & 4 != 0;
-    let opts = SkinOptions { renormalize: flags & 8 != 0 };
-    let mut reference: Option<Vec<Vec<f32>>> = None;
-    for backend in Backend::available() {
-        let mut out: Vec<Vec<f32>> = (0..10).map(|_| vec![0.0; n]).collect();
+fn palette_from(b: &mut Bytes<'_>, len: usize, raw: bool) -> Box<[JointMatrix]> {
+    let d = usize::from(b.u8() % 9);
+    let mats: Vec<[[f32; 4]; 3]> =
+        (0..d).map(|_| core::array::from_fn(|_| core::array::from_fn(|_| b.float(raw)))).collect();
+    exact((0..len).map(|i| {
+        let mut rows = mats.get(i % d.max(1)).copied().unwrap_or(JointMatrix::IDENTITY.rows);
+        for (r, row) in rows.iter_mut().enumerate() {
+            row[3] += (i * (r + 1)) as f32 / 64.0;
+        }
+        JointMatrix::from_rows(rows)
+    }))
+}
+
+fn run<J: FuzzJoint, W: FuzzWeight>(b: &mut Bytes<'_>) {
+    let n = usize::from(b.u8() % 101);
+    let slots = usize::from(b.u8() % 10);
+    let flags = b.u16();
+    let has = |f: u16| flags & f != 0;
+    let joint_count = usize::from(b.u16());
+    let joint_count = if has(FLAG_HUGE_JOINT_COUNT) { usize::MAX } else { joint_count };
+    // Small palettes unless asked: building 65,536 entries costs every execution.
+    let palette_len = usize::from(b.u16()) % if has(FLAG_BIG_PALETTE) { 65_537 } else { 300 };
+    let palette = palette_from(b, palette_len, has(FLAG_RAW_PALETTE));
+    let policy = match (has(FLAG_SUM_CHECKED), has(FLAG_CUSTOM_TOLERANCE)) {
+        (false, _) => WeightSumPolicy::Unchecked,
+        (true, false) => WeightSumPolicy::DEFAULT,
+        (true, true) => WeightSumPolicy::NearOne { tolerance: b.f32() },
+    };
+    let perturb = if has(FLAG_PERTURB) {
+        Perturb { which: usize::from(b.u8() % 43), longer: b.u8() & 1 == 0 }
+    } else {
+        Perturb { which: usize::MAX, longer: false }
+    };
+
+    // Influence planes, each its own exactly sized block.
+    let modulus = joint_count.saturating_add(1);
+    let joints: Vec<Box<[J]>> = (0..slots)
+        .map(|k| {
+            exact((0..perturb.len(k, n)).map(|_| {
+                let j = J::read(b);
+                if has(FLAG_RAW_JOINTS) { j } else { J::wrap(j.index() % modulus) }
+            }))
+        })
+        .collect();
+    let weight_slots = if perturb.which == 42 {
+        if perturb.longer || slots == 0 { slots + 1 } else { slots - 1 }
+    } else {
+        slots
+    };
+    let weights: Vec<Box<[W]>> = (0..weight_slots)
+        .map(|k| exact((0..perturb.len(8 + k, n)).map(|_| W::read(b, has(FLAG_RAW_WEIGHTS)))))
+        .collect();
+    let inputs: Vec<Box<[f32]>> = (0..10)
+        .map(|i| exact((0..perturb.plane(false, i, n)).map(|_| b.float(has(FLAG_RAW_VERTICES)))))
+        .collect();
+
+    let jp: Vec<&[J]> = joints.iter().map(|p| &p[..]).collect();
+    let wp: Vec<&[W]> = weights.iter().map(|p| &p[..]).collect();
+    let result = Influences::new(&jp, &wp, joint_count, policy);
+    assert_result("Influences::new", &result, &expected_influences(&jp, &wp, joint_count, policy));
+    let Ok(infl) = result else { return };
+    assert_eq!((infl.len(), infl.slots(), infl.max_joint()), (n, slots, max_joint(&jp)));
+    assert!(infl.get(n, 0).is_none() && infl.get(0, slots).is_none());
+    if n > 0 {
+        let (j, w) = infl.get(n - 1, slots - 1).expect("in range");
+        assert!(j == jp[slots - 1][n - 1] && same(w.to_f32(), wp[slots - 1][n - 1].to_f32()));
+    }
+
+    // Views of the input streams; a plane of another length is PlaneMismatch.
+    let p = |i: usize| &inputs[i][..];
+    let vec3 = |i: usize| {
+        let r = Vec3Planes::new(p(i), p(i + 1), p(i + 2));
+        check_planes(&r, [p(i).len(), p(i + 1).len(), p(i + 2).len()]);
+        r.ok()
+    };
+    let Some(positions) = vec3(0) else { return };
+    let mut input = SkinInput::new(positions);
+    if has(FLAG_NORMALS_IN) {
+        let Some(nrm) = vec3(3) else { return };
+        input = input.with_normals(nrm);
+    }
+    if has(FLAG_TANGENTS_IN) {
+        let r = Vec4Planes::new(p(6), p(7), p(8), p(9));
+        check_planes(&r, [p(6).len(), p(7).len(), p(8).len(), p(9).len()]);
+        let Ok(tan) = r else { return };
+        input = input.with_tangents(tan);
+    }
+    let (nrm_out, tan_out) = (has(FLAG_NORMALS_OUT), has(FLAG_TANGENTS_OUT));
+    let out_lens: [usize; 10] = core::array::from_fn(|i| perturb.plane(true, i, n));
+    let differ =
+        |r: core::ops::Range<usize>| out_lens[r.clone()].iter().any(|&l| l != out_lens[r.start]);
+    if differ(0..3) || (nrm_out && differ(3..6)) || (tan_out && differ(6..10)) {
+        // A mismatched output plane cannot even form a view: check that, then stop.
+        let mut o: Vec<Box<[f32]>> = out_lens.iter().map(|&l| exact_filled(0.0, l)).collect();
+        let [o0, o1, o2, o3, o4, o5, o6, o7, o8, o9] = &mut o[..] else { unreachable!() };
+        let l = [o0.len(), o1.len(), o2.len()];
+        check_planes(&Vec3PlanesMut::new(o0, o1, o2), l);
+        let l = [o3.len(), o4.len(), o5.len()];
+        check_planes(&Vec3PlanesMut::new(o3, o4, o5), l);
+        let l = [o6.len(), o7.len(), o8.len(), o9.len()];
+        check_planes(&Vec4PlanesMut::new(o6, o7, o8, o9), l);
+        return;
+    }
+
+    // Why a skin call may fail: any of these, and only these.
+    let len_err = |stream, found: usize| {
+        (found != n).then_some(Error::LengthMismatch { stream, expected: n, found })
+    };
+    let mut reasons: Vec<Error> = Vec::new();
+    reasons.extend(len_err(Stream::Positions, p(0).len()));
+    reasons.extend(len_err(Stream::OutPositions, out_lens[0]));
+    if nrm_out {
+        if input.normals.is_none() {
+            reasons.push(Error::MissingInput { stream: Stream::Normals });
+        } else {
+            reasons.extend(len_err(Stream::Normals, p(3).len()));
+            reasons.extend(len_err(Stream::OutNormals, out_lens[3]));
+        }
+    }
+    if tan_out {
+        if input.tangents.is_none() {
+            reasons.push(Error::MissingInput { stream: Stream::Tangents });
+        } else {
+            reasons.extend(len_err(Stream::Tangents, p(6).len()));
+            reasons.extend(len_err(Stream::OutTangents, out_lens[6]));
+        }
+    }
+    if let Some(m) = infl.max_joint()
+        && m as usize >= palette.len()
+    {
+        reasons.push(Error::PaletteTooShort { max_joint: m, palette_len: palette.len() });
+    }
+    let opts = SkinOptions { renormalize: has(FLAG_RENORMALIZE) };
+    let expected = reasons.is_empty().then(|| {
+        reference_skin(
+            &palette,
+            &jp,
+            &wp,
+            core::array::from_fn(p),
+            nrm_out,
+            tan_out,
+            opts.renormalize,
+        )
+    });
+
+    let mut first_error: Option<Error> = None;
+    // Every backend, available or not, then `skin` (the detected backend).
+    let candidates = Backend::ALL.into_iter().map(Some).chain([None]);
+    for (run, backend) in candidates.enumerate() {
+        let sentinel = SENTINELS[run % 2];
+        let name = backend.map_or("skin()", Backend::name);
+        let mut out: Vec<Box<[f32]>> =
+            out_lens.iter().map(|&l| exact_filled(sentinel, l)).collect();
         let result = {
-            let input = {
-                let p = |i: usize| planes[i].as_slice();
-                let mut s = SkinInput::new(Vec3Planes::new(p(0), p(1), p(2)).unwrap());
-                if normals {
-                    s = s.with_normals(Vec3Planes::new(p(3), p(4), p(5)).unwrap());
-                }
-                if tangents {
-                    s = s.with_tangents(Vec4Planes::new(p(6), p(7), p(8), p(9)).unwrap());
-                }
-                s
-            };
             let [o0, o1, o2, o3, o4, o5, o6, o7, o8, o9] = &mut out[..] else { unreachable!() };
-            let mut output = SkinOutput::new(Vec3PlanesMut::new(o0, o1, o2).unwrap());
-            if normals {
-                output = output.with_normals(Vec3PlanesMut::new(o3, o4, o5).unwrap());
+            let mut output = SkinOutput::new(Vec3PlanesMut::new(o0, o1, o2).expect("equal"));
+            if nrm_out {
+                output = output.with_normals(Vec3PlanesMut::new(o3, o4, o5).expect("equal"));
             }
-            if tangents {
-                output = output.with_tangents(Vec4PlanesMut::new(o6, o7, o8, o9).unwrap());
+            if tan_out {
+                output = output.with_tangents(Vec4PlanesMut::new(o6, o7, o8, o9).expect("equal"));
             }
-            backend.skin(&palette, &infl, &input, &mut output, opts)
+            match backend {
+                Some(bk) => bk.skin(&palette, &infl, &input, &mut output, opts),
+                None => skin(&palette, &infl, &input, &mut output, opts),
+            }
         };
-        match result {
-            Err(_) => {
-                assert!(out.iter().all(|p| p.iter().all(|&v| v == 0.0)), "output written on error");
-                return;
-            }
-            Ok(()) => match &reference {
-                None => reference = Some(out),
-                Some(r) => {
-                    for (a, b) in r.iter().flatten().zip(out.iter().flatten()) {
-                        assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()), "{backend}: {a} vs {b}");
+        if let Some(bk) = backend
+            && !bk.is_available()
+        {
+            assert_eq!(result, Err(Error::BackendUnavailable { backend: bk.name() }), "{name}");
+            assert!(
+                out.iter().all(|o| untouched(o, sentinel)),
+                "{name}: written while unavailable"
+            );
+            continue;
+        }
+        match (&result, &expected) {
+            (Err(e), None) => {
+                assert!(
+                    reasons.iter().any(|r| same_error(r, e)),
+                    "{name}: {e:?}, not one of {reasons:?}"
+                );
+                match &first_error {
+                    None => first_error = Some(*e),
+                    Some(f) => {
+                        assert!(same_error(f, e), "{name}: {e:?}, another backend gave {f:?}")
                     }
                 }
-            },
+                assert!(
+                    out.iter().all(|o| untouched(o, sentinel)),
+                    "{name}: output written on error {e:?}"
+                );
+            }
+            (Ok(()), Some(want)) => {
+                for (i, (o, w)) in out.iter().zip(want).enumerate() {
+                    match w {
+                        None => {
+                            assert!(untouched(o, sentinel), "{name}: unrequested plane {i} written")
+                        }
+                        // Tangent w is copied bit for bit, NaN payloads included.
+                        Some(w) if i == 9 => {
+                            for (v, (a, b)) in o.iter().zip(w).enumerate() {
+                                assert_eq!(
+                                    a.to_bits(),
+                                    b.to_bits(),
+                                    "{name}: tangent w of vertex {v}"
+                                );
+                            }
+                        }
+                        Some(w) => {
+                            for (v, (&a, &b)) in o.iter().zip(w).enumerate() {
+                                assert!(
+                                    same(a, b),
+                                    "{name}: plane {i}, vertex {v}: {a:e} ({:#x}), contract gives {b:e} ({:#x})",
+                                    a.to_bits(),
+                                    b.to_bits()
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+            (Ok(()), None) => {
+                panic!("{name}: Ok, but the call should fail with one of {reasons:?}")
+            }
+            (Err(e), Some(_)) => panic!("{name}: {e:?}, but the call is valid"),
         }
     }
 }
 
+/// A plane view constructor's result: `PlaneMismatch` naming the first of y, z (w)
+/// whose length differs from x's, or Ok when all agree.
+fn check_planes<T: core::fmt::Debug, const N: usize>(r: &Result<T, Error>, lens: [usize; N]) {
+    let axes = ['x', 'y', 'z', 'w'];
+    let bad = (1..N).find(|&i| lens[i] != lens[0]);
+    let expected =
+        bad.map(|i| Error::PlaneMismatch { axis: axes[i], expected: lens[0], found: lens[i] });
+    assert_result("plane view", r, &expected);
+}
+
 fuzz_target!(|data: &[u8]| {
-    let mut b = Bytes(data);
-    match b.u8() % 6 {
-        0 => run(&mut b, |b| b.u8(), |b| b.f32()),
-        1 => run(&mut b, |b| b.u8(), |b| Unorm8(b.u8())),
-        2 => run(&mut b, |b| b.u8(), |b| Unorm16(b.u16())),
-        3 => run(&mut b, |b| b.u16() % 300, |b| b.f32()),
-        4 => run(&mut b, |b| b.u16() % 300, |b| Unorm8(b.u8())),
-        _ => run(&mut b, |b| b.u16() % 300, |b| Unorm16(b.u16())),
+    let mut b = Bytes::new(data);
+    let types = b.u8();
+    match (types & 1, (types >> 1) % 3) {
+        (0, 0) => run::<u8, f32>(&mut b),
+        (0, 1) => run::<u8, Unorm8>(&mut b),
+        (0, _) => run::<u8, Unorm16>(&mut b),
+        (_, 0) => run::<u16, f32>(&mut b),
+        (_, 1) => run::<u16, Unorm8>(&mut b),
+        (_, _) => run::<u16, Unorm16>(&mut b),
     }
 });
