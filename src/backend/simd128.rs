@@ -134,9 +134,9 @@ impl Simd for Simd128 {
     }
     #[inline(always)]
     fn gather<const K: usize>(self, g: &Gather<'_, [u32; 4], K>, k: usize, i: usize) -> [v128; 3] {
-        // SAFETY: `Gather` guarantees the offset addresses a whole 48-byte entry inside
-        // the palette, so the three 16-byte rows at +0, +16 and +32 bytes are in bounds;
         // `v128_load` has no alignment requirement.
+        // SAFETY: `Gather` guarantees the offset addresses a whole 48-byte palette entry,
+        // so the three 16-byte rows at +0, +16 and +32 bytes are in bounds.
         unsafe {
             let m = g.palette().as_ptr().cast::<u8>().add(g.offset(k, i));
             [
