@@ -854,6 +854,9 @@ pub struct InfluenceBuffer<J, W> {
     slots: usize,
     len: usize,
     joint_count: usize,
+    /// The largest joint index, recorded when the planes were validated (joints never
+    /// change afterwards), so [`view`](Self::view) is O(1).
+    max_joint: Option<u32>,
 }
 
 #[cfg(feature = "alloc")]
@@ -937,12 +940,14 @@ impl<J: JointIndex, W: Weight> InfluenceBuffer<J, W> {
             .ok_or(Error::SizeOverflow { vertices: len, influences: slots })?;
         check_len(Stream::Joints { slot: 0 }, total, joints.len())?;
         check_len(Stream::Weights { slot: 0 }, total, weights.len())?;
-        let this = Self { joints, weights, slots, len, joint_count };
-        this.validate(policy)?;
+        let mut this = Self { joints, weights, slots, len, joint_count, max_joint: None };
+        this.max_joint = this.validate(policy)?.max_joint;
         Ok(this)
     }
 
-    fn validate(&self, policy: WeightSumPolicy) -> Result<Influences<'_, J, W>, Error> {
+    /// The planes as slices, one per slot (empty slices past `slots`).
+    #[allow(clippy::type_complexity)]
+    fn planes(&self) -> ([&[J]; MAX_INFLUENCES], [&[W]; MAX_INFLUENCES]) {
         let mut jp: [&[J]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
         let mut wp: [&[W]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
         if self.len > 0 {
@@ -953,17 +958,22 @@ impl<J: JointIndex, W: Weight> InfluenceBuffer<J, W> {
                 wp[k] = c;
             }
         }
+        (jp, wp)
+    }
+
+    fn validate(&self, policy: WeightSumPolicy) -> Result<Influences<'_, J, W>, Error> {
+        let (jp, wp) = self.planes();
         Influences::new(&jp[..self.slots], &wp[..self.slots], self.joint_count, policy)
     }
 
     /// A validated view for skinning.
+    ///
+    /// O(1): the planes were validated when the buffer was built and can only change
+    /// through [`normalize`](Self::normalize), which keeps them valid and never touches
+    /// joints, so the view reuses the recorded largest joint instead of re-scanning.
     pub fn view(&self) -> Influences<'_, J, W> {
-        // The data was validated at construction and can only change through
-        // `normalize`, which keeps it valid; re-checking without a sum policy cannot fail.
-        match self.validate(WeightSumPolicy::Unchecked) {
-            Ok(v) => v,
-            Err(_) => unreachable!("influence buffer lost its validity"),
-        }
+        let (joints, weights) = self.planes();
+        Influences { joints, weights, slots: self.slots, len: self.len, max_joint: self.max_joint }
     }
 
     /// Rescales weights so every vertex sums to one (see [`normalize_weights`]).

@@ -1020,3 +1020,35 @@ fn max_joint_examples() {
     .unwrap();
     assert_eq!(u16max.max_joint(), Some(65535));
 }
+
+/// `InfluenceBuffer::view` is O(1) (it reuses what construction recorded): it must still
+/// describe exactly what a fresh validation of the same planes would, before and after
+/// `normalize`.
+#[test]
+fn influence_buffer_view_matches_a_fresh_validation() {
+    let joints: Vec<u8> = vec![3, 0, 7, 1, 2, 5];
+    let weights =
+        vec![Unorm16(40_000), Unorm16(9), Unorm16(0), Unorm16(20_000), Unorm16(1), Unorm16(0)];
+    let mut buf =
+        InfluenceBuffer::from_planes(joints, weights, 2, 3, 8, WeightSumPolicy::Unchecked).unwrap();
+    for round in 0..2 {
+        let view = buf.view();
+        let jp: Vec<&[u8]> = buf.joints().chunks(3).collect();
+        let wp: Vec<&[Unorm16]> = buf.weights().chunks(3).collect();
+        let fresh = Influences::new(&jp, &wp, 8, WeightSumPolicy::Unchecked).unwrap();
+        assert_eq!(view.max_joint(), Some(7), "round {round}");
+        assert_eq!(view.max_joint(), fresh.max_joint(), "round {round}");
+        assert_eq!((view.len(), view.slots()), (fresh.len(), fresh.slots()), "round {round}");
+        for v in 0..3 {
+            for k in 0..2 {
+                assert_eq!(view.get(v, k), fresh.get(v, k), "round {round}, vertex {v}, slot {k}");
+            }
+        }
+        buf.normalize();
+    }
+    // After normalisation every vertex sums to exactly 65535.
+    let w = buf.weights();
+    for v in 0..3 {
+        assert_eq!(u32::from(w[v].0) + u32::from(w[3 + v].0), 65535, "vertex {v}");
+    }
+}

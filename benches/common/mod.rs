@@ -1,0 +1,361 @@
+//! Inputs and baselines shared by the benchmarks (`benches/kernel.rs`, `benches/iai.rs`)
+//! and the report (`examples/bench_report.rs`), so every number comes from the same
+//! data and the same competing loops.
+//!
+//! A scene is fixed-seed: `bones` joints with random rigid motions (rotation up to 3
+//! rad about a random axis, translation up to 10), random positions in the unit cube,
+//! unit normals and tangents, and per vertex `slots` distinct-looking random joints
+//! with random weights normalised to sum to one.
+#![allow(dead_code)] // each bench uses a different part
+
+use glam::{Affine3A, Mat4, Quat, Vec3, Vec4};
+use skinning::{
+    Backend, InfluenceBuffer, JointIndex, JointMatrix, SkinInput, SkinOptions, SkinOutput, Unorm16,
+    Vec3Buffer, Vec4Buffer, Weight, WeightSumPolicy,
+};
+
+/// xorshift64: small, fixed-seed, the same sequence everywhere.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+
+    /// Uniform in [0, 1).
+    pub fn f(&mut self) -> f32 {
+        (self.next() >> 40) as f32 / (1u64 << 24) as f32
+    }
+
+    /// Uniform in [-1, 1)³.
+    pub fn v(&mut self) -> Vec3 {
+        Vec3::new(self.f() * 2.0 - 1.0, self.f() * 2.0 - 1.0, self.f() * 2.0 - 1.0)
+    }
+}
+
+/// Which vertex streams are skinned.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Streams {
+    /// Positions only.
+    P,
+    /// Positions and normals.
+    Pn,
+    /// Positions, normals and tangents.
+    Pnt,
+}
+
+impl Streams {
+    pub const ALL: [Streams; 3] = [Streams::P, Streams::Pn, Streams::Pnt];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Streams::P => "p",
+            Streams::Pn => "pn",
+            Streams::Pnt => "pnt",
+        }
+    }
+
+    pub fn normals(self) -> bool {
+        self != Streams::P
+    }
+
+    pub fn tangents(self) -> bool {
+        self == Streams::Pnt
+    }
+}
+
+/// One benchmark input: SoA streams for the crate, AoS copies for the glam baseline.
+pub struct Scene<J, W> {
+    pub n: usize,
+    pub slots: usize,
+    pub pos: Vec3Buffer,
+    pub nrm: Vec3Buffer,
+    pub tan: Vec4Buffer,
+    pub influences: InfluenceBuffer<J, W>,
+    pub palette: Vec<JointMatrix>,
+    /// The glam baseline's inputs: AoS vertices, (joint, weight) pairs per vertex and
+    /// the palette as `Mat4`.
+    pub aos_pos: Vec<Vec3>,
+    pub aos_nrm: Vec<Vec3>,
+    pub aos_tan: Vec<Vec4>,
+    pub jw: Vec<(u16, f32)>,
+    pub mats: Vec<Mat4>,
+}
+
+/// The common case: u16 joints, f32 weights.
+pub fn scene(n: usize, slots: usize, bones: usize) -> Scene<u16, f32> {
+    build(n, slots, bones, |j| j as u16, |w| w)
+}
+
+/// The quantised case: u8 joints, normalised u16 weights (re-normalised so each vertex
+/// sums to exactly 65535).
+pub fn scene_quantised(n: usize, slots: usize, bones: usize) -> Scene<u8, Unorm16> {
+    assert!(bones <= 256);
+    let mut s = build(n, slots, bones, |j| j as u8, |w| Unorm16((w * 65535.0).round() as u16));
+    s.influences.normalize();
+    s
+}
+
+fn build<J: JointIndex, W: Weight>(
+    n: usize,
+    slots: usize,
+    bones: usize,
+    joint: impl Fn(usize) -> J,
+    weight: impl Fn(f32) -> W,
+) -> Scene<J, W> {
+    let mut r = Rng(0x9e37_79b9_7f4a_7c15);
+    let aos_pos: Vec<Vec3> = (0..n).map(|_| r.v()).collect();
+    let aos_nrm: Vec<Vec3> = (0..n).map(|_| r.v().normalize_or(Vec3::Y)).collect();
+    let aos_tan: Vec<Vec4> = (0..n).map(|_| r.v().normalize_or(Vec3::X).extend(1.0)).collect();
+    let palette: Vec<JointMatrix> = (0..bones)
+        .map(|_| {
+            let q = Quat::from_scaled_axis(r.v() * 3.0);
+            JointMatrix::from(Affine3A::from_rotation_translation(q, r.v() * 10.0))
+        })
+        .collect();
+    let mut r = Rng(12345);
+    let mut joints = Vec::with_capacity(n * slots);
+    let mut weights = Vec::with_capacity(n * slots);
+    let mut raw = vec![(0usize, 0f32); n * slots];
+    for v in 0..n {
+        let ws: Vec<f32> = (0..slots).map(|_| r.f() + 0.05).collect();
+        let sum: f32 = ws.iter().sum();
+        for (k, w) in ws.iter().enumerate() {
+            raw[k * n + v] = ((r.next() % bones as u64) as usize, w / sum);
+        }
+    }
+    for &(j, w) in &raw {
+        joints.push(joint(j));
+        weights.push(weight(w));
+    }
+    let influences =
+        InfluenceBuffer::from_planes(joints, weights, slots, n, bones, WeightSumPolicy::DEFAULT)
+            .expect("generated influences are valid");
+    // The glam loop sees exactly the weights the kernel sees.
+    let view = influences.view();
+    let jw = (0..n)
+        .flat_map(|v| (0..slots).map(move |k| (v, k)))
+        .map(|(v, k)| {
+            let (j, w) = view.get(v, k).expect("in range");
+            (j.index() as u16, w.to_f32())
+        })
+        .collect();
+    let mats = palette.iter().map(|&m| Mat4::from(m)).collect();
+    Scene {
+        n,
+        slots,
+        pos: Vec3Buffer::from_vec3(&aos_pos),
+        nrm: Vec3Buffer::from_vec3(&aos_nrm),
+        tan: Vec4Buffer::from_interleaved(
+            &aos_tan.iter().map(|t| t.to_array()).collect::<Vec<_>>(),
+        ),
+        influences,
+        palette,
+        aos_pos,
+        aos_nrm,
+        aos_tan,
+        jw,
+        mats,
+    }
+}
+
+/// Output buffers for one engine (SoA for the crate and `bandwidth`, AoS for glam).
+pub struct Outputs {
+    pub pos: Vec3Buffer,
+    pub nrm: Vec3Buffer,
+    pub tan: Vec4Buffer,
+    pub aos_pos: Vec<Vec3>,
+    pub aos_nrm: Vec<Vec3>,
+    pub aos_tan: Vec<Vec4>,
+}
+
+impl Outputs {
+    pub fn new(n: usize) -> Self {
+        Outputs {
+            pos: Vec3Buffer::zeroed(n),
+            nrm: Vec3Buffer::zeroed(n),
+            tan: Vec4Buffer::zeroed(n),
+            aos_pos: vec![Vec3::ZERO; n],
+            aos_nrm: vec![Vec3::ZERO; n],
+            aos_tan: vec![Vec4::ZERO; n],
+        }
+    }
+}
+
+/// What competes in a benchmark group.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Engine {
+    /// One of this crate's backends.
+    Crate(Backend),
+    /// The per-vertex loop a Rust user would write with glam.
+    NaiveGlam,
+    /// The memory-traffic bound: the same bytes read and written, no arithmetic.
+    Bandwidth,
+}
+
+impl Engine {
+    pub fn name(self) -> &'static str {
+        match self {
+            Engine::Crate(b) => b.name(),
+            Engine::NaiveGlam => "naive_glam",
+            Engine::Bandwidth => "bandwidth",
+        }
+    }
+
+    /// Every backend this machine runs, then the two baselines.
+    pub fn all() -> Vec<Engine> {
+        Backend::available()
+            .map(Engine::Crate)
+            .chain([Engine::NaiveGlam, Engine::Bandwidth])
+            .collect()
+    }
+}
+
+impl<J: JointIndex, W: Weight> Scene<J, W> {
+    /// Runs `engine` once over the whole scene.
+    pub fn run(&self, engine: Engine, streams: Streams, out: &mut Outputs) {
+        match engine {
+            Engine::Crate(b) => self.skin(b, streams, out),
+            Engine::NaiveGlam => self.naive_glam(streams, out),
+            Engine::Bandwidth => self.bandwidth(streams, out),
+        }
+    }
+
+    /// This crate's kernel on backend `b`.
+    pub fn skin(&self, b: Backend, streams: Streams, out: &mut Outputs) {
+        let mut input = SkinInput::new(self.pos.planes().unwrap());
+        let mut output = SkinOutput::new(out.pos.planes_mut().unwrap());
+        if streams.normals() {
+            input = input.with_normals(self.nrm.planes().unwrap());
+            output = output.with_normals(out.nrm.planes_mut().unwrap());
+        }
+        if streams.tangents() {
+            input = input.with_tangents(self.tan.planes().unwrap());
+            output = output.with_tangents(out.tan.planes_mut().unwrap());
+        }
+        b.skin(&self.palette, &self.influences.view(), &input, &mut output, SkinOptions::default())
+            .expect("benchmark inputs are valid");
+    }
+
+    /// The loop a Rust user would write: AoS in and out, `Σ w·Mat4`, then transform.
+    pub fn naive_glam(&self, streams: Streams, out: &mut Outputs) {
+        let k = self.slots;
+        for v in 0..self.n {
+            let mut m = Mat4::ZERO;
+            for &(j, w) in &self.jw[v * k..(v + 1) * k] {
+                m += self.mats[usize::from(j)] * w;
+            }
+            out.aos_pos[v] = m.transform_point3(self.aos_pos[v]);
+            if streams.normals() {
+                out.aos_nrm[v] = m.transform_vector3(self.aos_nrm[v]);
+            }
+            if streams.tangents() {
+                let t = self.aos_tan[v];
+                out.aos_tan[v] = m.transform_vector3(t.truncate()).extend(t.w);
+            }
+        }
+    }
+
+    /// Reads every input byte the kernel reads (vertex planes, joint and weight planes)
+    /// and writes every output byte it writes, with nothing else: vertex planes are
+    /// copied to the output planes, influence planes folded with XOR.
+    pub fn bandwidth(&self, streams: Streams, out: &mut Outputs) {
+        copy3(&self.pos, &mut out.pos);
+        if streams.normals() {
+            copy3(&self.nrm, &mut out.nrm);
+        }
+        if streams.tangents() {
+            out.tan.x.copy_from_slice(&self.tan.x);
+            out.tan.y.copy_from_slice(&self.tan.y);
+            out.tan.z.copy_from_slice(&self.tan.z);
+            out.tan.w.copy_from_slice(&self.tan.w);
+        }
+        let fold = xor_fold(bytemuck::cast_slice(self.influences.joints()))
+            ^ xor_fold(bytemuck::cast_slice(self.influences.weights()));
+        std::hint::black_box(fold);
+    }
+
+    /// Runs `engine` and checks its output against the scalar backend: bit for bit for
+    /// the crate's backends, to 1e-3 for glam (other op order), exact copies for
+    /// `bandwidth`. A benchmark that computes garbage fails here instead of reporting.
+    pub fn check(&self, engine: Engine, streams: Streams) {
+        let mut want = Outputs::new(self.n);
+        self.skin(Backend::Scalar, streams, &mut want);
+        let mut got = Outputs::new(self.n);
+        self.run(engine, streams, &mut got);
+        let name = engine.name();
+        match engine {
+            Engine::Crate(_) => {
+                assert!(bits_eq3(&got.pos, &want.pos), "{name} positions differ from scalar");
+                if streams.normals() {
+                    assert!(bits_eq3(&got.nrm, &want.nrm), "{name} normals differ from scalar");
+                }
+                if streams.tangents() {
+                    let (g, w) = (&got.tan, &want.tan);
+                    let eq = [(&g.x, &w.x), (&g.y, &w.y), (&g.z, &w.z), (&g.w, &w.w)]
+                        .iter()
+                        .all(|(a, b)| bits_eq(a, b));
+                    assert!(eq, "{name} tangents differ from scalar");
+                }
+            }
+            Engine::NaiveGlam => {
+                for v in 0..self.n {
+                    let p = Vec3::new(want.pos.x[v], want.pos.y[v], want.pos.z[v]);
+                    assert!((got.aos_pos[v] - p).length() < 1e-3, "{name} wrong at vertex {v}");
+                    if streams.normals() {
+                        let q = Vec3::new(want.nrm.x[v], want.nrm.y[v], want.nrm.z[v]);
+                        assert!((got.aos_nrm[v] - q).length() < 1e-3, "{name} normal {v}");
+                    }
+                }
+            }
+            Engine::Bandwidth => {
+                assert!(bits_eq3(&got.pos, &self.pos), "{name} did not copy the positions");
+            }
+        }
+    }
+
+    /// Bytes one call moves: vertex planes in and out, influence planes in.
+    pub fn bytes(&self, streams: Streams) -> usize {
+        let planes = match streams {
+            Streams::P => 3,
+            Streams::Pn => 6,
+            Streams::Pnt => 10,
+        };
+        let infl = std::mem::size_of::<J>() + std::mem::size_of::<W>();
+        self.n * (2 * 4 * planes + self.slots * infl)
+    }
+}
+
+fn copy3(src: &Vec3Buffer, dst: &mut Vec3Buffer) {
+    dst.x.copy_from_slice(&src.x);
+    dst.y.copy_from_slice(&src.y);
+    dst.z.copy_from_slice(&src.z);
+}
+
+/// XOR of all 8-byte words (and the unaligned ends' bytes): streams through memory and
+/// vectorises, so it costs what reading the bytes costs.
+fn xor_fold(bytes: &[u8]) -> u64 {
+    let (head, words, tail) = bytemuck::pod_align_to::<u8, u64>(bytes);
+    let mut acc = [0u64; 8];
+    let mut chunks = words.chunks_exact(8);
+    for c in &mut chunks {
+        for (a, w) in acc.iter_mut().zip(c) {
+            *a ^= w;
+        }
+    }
+    let ends = head.iter().chain(tail).fold(0, |a, &b| a ^ u64::from(b));
+    let rest = chunks.remainder().iter().fold(ends, |a, w| a ^ w);
+    acc.iter().fold(rest, |a, w| a ^ w)
+}
+
+fn bits_eq(a: &[f32], b: &[f32]) -> bool {
+    a.len() == b.len()
+        && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+}
+
+fn bits_eq3(a: &Vec3Buffer, b: &Vec3Buffer) -> bool {
+    bits_eq(&a.x, &b.x) && bits_eq(&a.y, &b.y) && bits_eq(&a.z, &b.z)
+}
