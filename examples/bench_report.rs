@@ -1,0 +1,388 @@
+//! A benchmark report a person can read: a compact version of the benchmark matrix in
+//! one process, every engine (each backend this machine runs, `naive_glam`, `bandwidth`)
+//! interleaved round by round so machine noise hits them alike, then a markdown table
+//! (median, min–max, ratio to `naive_glam`, fraction of `bandwidth`), the issue's goals
+//! checked against those numbers, and a plot of M vertices/s against vertex count.
+//!
+//! ```text
+//! cargo run --release --example bench_report                 # ~2 minutes
+//! cargo run --release --example bench_report -- --quick      # seconds (smoke run)
+//! cargo run --release --example bench_report -- --rounds 31 --out target/report
+//! ```
+//! Writes `<out>/bench_report.md` and, natively, `<out>/bench_report.svg` (default
+//! `<out>` is `target/bench_report`). On wasm32 (e.g. wasm32-wasip1 under Node) it
+//! prints the table only.
+//!
+//! Inputs are the benchmarks' (`benches/common`): fixed seed, 64 joints with random
+//! rigid motions, normalised random weights; every engine's output is checked against
+//! the scalar backend before it is timed.
+
+use std::fmt::Write as _;
+use std::time::Instant;
+
+#[path = "../benches/common/mod.rs"]
+mod common;
+use common::{Engine, Outputs, Scene, Streams};
+use skinning::{Backend, JointIndex, Weight};
+
+/// One row group of the report: a scene shape and the streams skinned.
+#[derive(Clone, Copy)]
+struct Config {
+    n: usize,
+    slots: usize,
+    streams: Streams,
+    quantised: bool,
+}
+
+impl Config {
+    fn label(&self) -> String {
+        let q = if self.quantised { ", u8+u16n" } else { "" };
+        format!("{} verts, K={}, {}{q}", thousands(self.n), self.slots, self.streams.label())
+    }
+}
+
+impl Streams {
+    fn label(self) -> &'static str {
+        match self {
+            Streams::P => "P",
+            Streams::Pn => "P+N",
+            Streams::Pnt => "P+N+T",
+        }
+    }
+}
+
+/// Per-call times of one engine in one configuration, seconds.
+struct Series {
+    engine: Engine,
+    times: Vec<f64>,
+}
+
+impl Series {
+    fn sorted(&self) -> Vec<f64> {
+        let mut t = self.times.clone();
+        t.sort_by(f64::total_cmp);
+        t
+    }
+    /// Median, fastest and slowest in M vertices/s.
+    fn rates(&self, n: usize) -> (f64, f64, f64) {
+        let t = self.sorted();
+        let m = n as f64 / 1e6;
+        (m / t[t.len() / 2], m / t[t.len() - 1], m / t[0])
+    }
+}
+
+struct Results {
+    config: Config,
+    series: Vec<Series>,
+}
+
+impl Results {
+    fn median(&self, e: Engine) -> Option<f64> {
+        self.series.iter().find(|s| s.engine == e).map(|s| s.rates(self.config.n).0)
+    }
+    fn best_backend(&self) -> Option<(Engine, f64)> {
+        self.series
+            .iter()
+            .filter(|s| matches!(s.engine, Engine::Crate(_)))
+            .map(|s| (s.engine, s.rates(self.config.n).0))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+    }
+}
+
+fn measure<J: JointIndex, W: Weight>(
+    config: Config,
+    scene: &Scene<J, W>,
+    engines: &[Engine],
+    rounds: usize,
+) -> Results {
+    let mut out = Outputs::new(config.n);
+    // Check every engine once, and size each sample to about 2 ms of work so timer
+    // resolution does not matter; out-of-cache sizes still take one call per sample.
+    let mut reps = Vec::new();
+    for &e in engines {
+        scene.check(e, config.streams);
+        let t = Instant::now();
+        scene.run(e, config.streams, &mut out);
+        let once = t.elapsed().as_secs_f64().max(1e-7);
+        reps.push(((2e-3 / once) as usize).clamp(1, 10_000));
+    }
+    let mut series: Vec<Series> =
+        engines.iter().map(|&engine| Series { engine, times: Vec::new() }).collect();
+    for _ in 0..rounds {
+        for (s, &r) in series.iter_mut().zip(&reps) {
+            let t = Instant::now();
+            for _ in 0..r {
+                scene.run(s.engine, config.streams, std::hint::black_box(&mut out));
+            }
+            s.times.push(t.elapsed().as_secs_f64() / r as f64);
+        }
+    }
+    Results { config, series }
+}
+
+fn run_config(c: Config, engines: &[Engine], rounds: usize) -> Results {
+    if c.quantised {
+        let engines: Vec<Engine> =
+            engines.iter().copied().filter(|&e| e != Engine::NaiveGlam).collect();
+        measure(c, &common::scene_quantised(c.n, c.slots, 64), &engines, rounds)
+    } else {
+        measure(c, &common::scene(c.n, c.slots, 64), engines, rounds)
+    }
+}
+
+fn thousands(n: usize) -> String {
+    match n {
+        n if n >= 1_000_000 && n % 1_000_000 == 0 => format!("{}M", n / 1_000_000),
+        n if n >= 1_000 && n % 1_000 == 0 => format!("{}k", n / 1_000),
+        n => n.to_string(),
+    }
+}
+
+fn table(results: &[Results]) -> String {
+    let mut s = String::new();
+    s.push_str(
+        "| configuration | engine | median M verts/s | min–max | × naive_glam | % of bandwidth |\n",
+    );
+    s.push_str("|---|---|---:|---:|---:|---:|\n");
+    for r in results {
+        let glam = r.median(Engine::NaiveGlam);
+        let bw = r.median(Engine::Bandwidth);
+        for ser in &r.series {
+            let (med, lo, hi) = ser.rates(r.config.n);
+            let x = glam.map_or("–".into(), |g| format!("{:.2}", med / g));
+            let pct = match (ser.engine, bw) {
+                (Engine::Bandwidth, _) | (_, None) => "–".into(),
+                (_, Some(b)) => format!("{:.0} %", 100.0 * med / b),
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {med:.1} | {lo:.1}–{hi:.1} | {x} | {pct} |",
+                r.config.label(),
+                ser.engine.name()
+            );
+        }
+    }
+    s
+}
+
+/// The goals of issue 4, evaluated on this run's numbers (ozz figures: this machine,
+/// measured by the issue's author).
+fn goals(results: &[Results]) -> String {
+    let find = |n, slots, streams, quantised| {
+        results.iter().find(|r| {
+            let c = r.config;
+            c.n == n && c.slots == slots && c.streams == streams && c.quantised == quantised
+        })
+    };
+    let mut s = String::from("| goal | measured | met |\n|---|---|---|\n");
+    let mut row = |goal: String, measured: String, met: bool| {
+        let _ = writeln!(s, "| {goal} | {measured} | {} |", if met { "yes" } else { "**no**" });
+    };
+    if let Some(r) = find(10_000, 4, Streams::Pn, false) {
+        if let (Some((e, best)), Some(g)) = (r.best_backend(), r.median(Engine::NaiveGlam)) {
+            let x = best / g;
+            row(
+                "10k, K=4, P+N: best backend ≥ 3× naive_glam".into(),
+                format!("{} {best:.0} M/s = {x:.2}× naive_glam ({g:.0})", e.name()),
+                x >= 3.0,
+            );
+        }
+    }
+    for (n, need) in [(1_000_000usize, 0.95), (100_000, 0.90)] {
+        if let Some(r) = find(n, 4, Streams::Pn, false) {
+            if let (Some((e, best)), Some(b)) = (r.best_backend(), r.median(Engine::Bandwidth)) {
+                row(
+                    format!("{}, K=4, P+N: ≥ {:.0} % of bandwidth", thousands(n), need * 100.0),
+                    format!("{} {best:.0} M/s = {:.0} % of {b:.0}", e.name(), 100.0 * best / b),
+                    best / b >= need,
+                );
+            }
+        }
+    }
+    if let (Some(f), Some(q)) =
+        (find(1_000_000, 4, Streams::Pn, false), find(1_000_000, 4, Streams::Pn, true))
+        && let (Some((_, bf)), Some((_, bq))) = (f.best_backend(), q.best_backend())
+    {
+        row(
+            "1M, K=4, P+N: u8 joints + u16n weights faster than u16 + f32".into(),
+            format!("{bq:.0} vs {bf:.0} M/s"),
+            bq > bf,
+        );
+    }
+    let ozz = [
+        (10_000, 4, Streams::Pn, 250.0),
+        (100_000, 4, Streams::Pn, 235.0),
+        (1_000_000, 4, Streams::Pn, 140.0),
+        (10_000, 1, Streams::P, 900.0),
+        (10_000, 8, Streams::Pn, 145.0),
+    ];
+    for (n, slots, streams, figure) in ozz {
+        if let Some((e, best)) = find(n, slots, streams, false).and_then(Results::best_backend) {
+            row(
+                format!(
+                    "{}, K={slots}, {}: faster than ozz (≈ {figure:.0})",
+                    thousands(n),
+                    streams.label()
+                ),
+                format!("{} {best:.0} M/s", e.name()),
+                best > figure,
+            );
+        }
+    }
+    s
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+fn plot(results: &[Results], path: &std::path::Path) -> Result<(), Box<dyn std::error::Error>> {
+    use plotters::prelude::*;
+    let curve: Vec<&Results> = results
+        .iter()
+        .filter(|r| r.config.slots == 4 && r.config.streams == Streams::Pn && !r.config.quantised)
+        .collect();
+    let engines: Vec<Engine> =
+        curve.first().map(|r| r.series.iter().map(|s| s.engine).collect()).unwrap_or_default();
+    let (mut lo, mut hi) = (f64::MAX, 0f64);
+    for r in &curve {
+        for s in &r.series {
+            let (m, ..) = s.rates(r.config.n);
+            lo = lo.min(m);
+            hi = hi.max(m);
+        }
+    }
+    let (nlo, nhi) = curve
+        .iter()
+        .fold((f64::MAX, 0f64), |(a, b), r| (a.min(r.config.n as f64), b.max(r.config.n as f64)));
+    let root = SVGBackend::new(path, (900, 560)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Skinning throughput, K = 4 influences, positions + normals", ("sans-serif", 20))
+        .margin(16)
+        .x_label_area_size(44)
+        .y_label_area_size(64)
+        .build_cartesian_2d(
+            (nlo * 0.8..nhi * 1.25).log_scale(),
+            (lo * 0.7..hi * 1.4).log_scale(),
+        )?;
+    chart
+        .configure_mesh()
+        .x_desc("vertices per call")
+        .y_desc("M vertices / s (median)")
+        .x_label_formatter(&|v| thousands(v.round() as usize))
+        .draw()?;
+    for (i, &e) in engines.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = curve
+            .iter()
+            .filter_map(|r| {
+                r.series
+                    .iter()
+                    .find(|s| s.engine == e)
+                    .map(|s| (r.config.n as f64, s.rates(r.config.n).0))
+            })
+            .collect();
+        let color = Palette99::pick(i).to_rgba();
+        let style = if matches!(e, Engine::Crate(_)) {
+            color.stroke_width(3)
+        } else {
+            color.stroke_width(1)
+        };
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), style))?
+            .label(e.name())
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(3)));
+        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut rounds = 15;
+    let mut quick = false;
+    let mut out_dir = std::path::PathBuf::from("target/bench_report");
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--quick" => quick = true,
+            "--rounds" => rounds = args.next().and_then(|v| v.parse().ok()).ok_or("--rounds N")?,
+            "--out" => out_dir = args.next().ok_or("--out DIR")?.into(),
+            "-h" | "--help" => {
+                println!("usage: bench_report [--quick] [--rounds N] [--out DIR]");
+                return Ok(());
+            }
+            other => return Err(format!("unknown argument {other:?} (try --help)").into()),
+        }
+    }
+    if quick {
+        rounds = rounds.min(5);
+    }
+    let sizes: &[usize] =
+        if quick { &[1_000, 10_000] } else { &[1_000, 10_000, 100_000, 1_000_000] };
+    let mut configs: Vec<Config> = sizes
+        .iter()
+        .map(|&n| Config { n, slots: 4, streams: Streams::Pn, quantised: false })
+        .collect();
+    let at_10k = [
+        (1, Streams::P),
+        (1, Streams::Pn),
+        (2, Streams::Pn),
+        (4, Streams::P),
+        (4, Streams::Pnt),
+        (8, Streams::Pn),
+    ];
+    if !quick {
+        configs.extend(at_10k.map(|(slots, streams)| Config {
+            n: 10_000,
+            slots,
+            streams,
+            quantised: false,
+        }));
+        configs.extend([10_000, 1_000_000].map(|n| Config {
+            n,
+            slots: 4,
+            streams: Streams::Pn,
+            quantised: true,
+        }));
+    }
+
+    let engines = Engine::all();
+    let started = Instant::now();
+    eprintln!(
+        "engines: {}; {} configurations × {rounds} rounds",
+        engines.iter().map(|e| e.name()).collect::<Vec<_>>().join(", "),
+        configs.len()
+    );
+    let mut results = Vec::new();
+    for c in configs {
+        eprintln!("  {}", c.label());
+        results.push(run_config(c, &engines, rounds));
+    }
+
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "Backend chosen by `Backend::detect()`: {}. Rounds: {rounds}, engines interleaved within each round; \
+         rates are per call, median over rounds (min–max = slowest–fastest round). Took {:.0} s.\n",
+        Backend::detect().name(),
+        started.elapsed().as_secs_f64()
+    );
+    md.push_str(&table(&results));
+    md.push_str("\n### Goals (issue 4)\n\n");
+    md.push_str(&goals(&results));
+    println!("{md}");
+
+    std::fs::create_dir_all(&out_dir)?;
+    std::fs::write(out_dir.join("bench_report.md"), &md)?;
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        let svg = out_dir.join("bench_report.svg");
+        plot(&results, &svg)?;
+        eprintln!("wrote {} and {}", out_dir.join("bench_report.md").display(), svg.display());
+    }
+    Ok(())
+}
