@@ -178,25 +178,25 @@ fn goals(results: &[Results]) -> String {
     let mut row = |goal: String, measured: String, met: bool| {
         let _ = writeln!(s, "| {goal} | {measured} | {} |", if met { "yes" } else { "**no**" });
     };
-    if let Some(r) = find(10_000, 4, Streams::Pn, false) {
-        if let (Some((e, best)), Some(g)) = (r.best_backend(), r.median(Engine::NaiveGlam)) {
-            let x = best / g;
-            row(
-                "10k, K=4, P+N: best backend ≥ 3× naive_glam".into(),
-                format!("{} {best:.0} M/s = {x:.2}× naive_glam ({g:.0})", e.name()),
-                x >= 3.0,
-            );
-        }
+    if let Some(r) = find(10_000, 4, Streams::Pn, false)
+        && let (Some((e, best)), Some(g)) = (r.best_backend(), r.median(Engine::NaiveGlam))
+    {
+        let x = best / g;
+        row(
+            "10k, K=4, P+N: best backend ≥ 3× naive_glam".into(),
+            format!("{} {best:.0} M/s = {x:.2}× naive_glam ({g:.0})", e.name()),
+            x >= 3.0,
+        );
     }
     for (n, need) in [(1_000_000usize, 0.95), (100_000, 0.90)] {
-        if let Some(r) = find(n, 4, Streams::Pn, false) {
-            if let (Some((e, best)), Some(b)) = (r.best_backend(), r.median(Engine::Bandwidth)) {
-                row(
-                    format!("{}, K=4, P+N: ≥ {:.0} % of bandwidth", thousands(n), need * 100.0),
-                    format!("{} {best:.0} M/s = {:.0} % of {b:.0}", e.name(), 100.0 * best / b),
-                    best / b >= need,
-                );
-            }
+        if let Some(r) = find(n, 4, Streams::Pn, false)
+            && let (Some((e, best)), Some(b)) = (r.best_backend(), r.median(Engine::Bandwidth))
+        {
+            row(
+                format!("{}, K=4, P+N: ≥ {:.0} % of bandwidth", thousands(n), need * 100.0),
+                format!("{} {best:.0} M/s = {:.0} % of {b:.0}", e.name(), 100.0 * best / b),
+                best / b >= need,
+            );
         }
     }
     if let (Some(f), Some(q)) =

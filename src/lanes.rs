@@ -74,6 +74,17 @@ pub(crate) trait Simd: Copy {
     fn gather<const K: usize>(self, g: &Gather<'_, Self::Idx, K>, k: usize, i: usize) -> Self::M {
         self.mat_load(g.matrix(k, i))
     }
+    /// Palette byte offsets of one slot's block: `out[i] = min(joints[i], last) · 48`
+    /// for `i` in `0..LANES` (`joints` holds at least `LANES` entries). The clamp is what
+    /// [`Gather`]'s guarantee rests on, so an override must compute exactly this. The
+    /// default is a plain loop; backends write it with their integer vector instructions
+    /// (the compiler's own vectorisation of the loop needs a run-time overlap check).
+    #[inline(always)]
+    fn offsets<J: crate::streams::JointIndex>(self, joints: &[J], last: u32, out: &mut Self::Idx) {
+        for (d, j) in out.as_mut().iter_mut().zip(joints) {
+            *d = (j.index() as u32).min(last) * STRIDE;
+        }
+    }
     /// Builds `LANES` matrices with `f(0)`, …, `f(LANES − 1)` and transposes them into
     /// twelve lane vectors (see the module docs for the exact contract).
     fn transpose(self, f: impl FnMut(usize) -> Self::M) -> [Self::F; 12];
@@ -99,8 +110,10 @@ pub(crate) struct Gather<'p, I, const K: usize> {
 
 impl<'p, I: Copy + Default + AsRef<[u32]> + AsMut<[u32]>, const K: usize> Gather<'p, I, K> {
     /// Offsets for `joints[k][i]`, clamped to the palette; `None` for an empty palette.
+    /// Each of `joints` holds at least `S::LANES` entries.
     #[inline(always)]
-    pub(crate) fn new<J: crate::streams::JointIndex>(
+    pub(crate) fn new<S: Simd<Idx = I>, J: crate::streams::JointIndex>(
+        s: S,
         palette: &'p [JointMatrix],
         joints: &[&[J]; K],
     ) -> Option<Self> {
@@ -108,9 +121,7 @@ impl<'p, I: Copy + Default + AsRef<[u32]> + AsMut<[u32]>, const K: usize> Gather
         let last = palette.len().checked_sub(1)?.min(usize::from(u16::MAX)) as u32;
         let mut offsets = [I::default(); K];
         for (o, js) in offsets.iter_mut().zip(joints) {
-            for (d, j) in o.as_mut().iter_mut().zip(js.iter()) {
-                *d = (j.index() as u32).min(last) * STRIDE;
-            }
+            s.offsets(js, last, o);
         }
         Some(Self { palette, offsets })
     }

@@ -5,7 +5,7 @@
 use core::arch::x86_64::*;
 
 use crate::kernel::{Entry, Job};
-use crate::lanes::{Gather, Simd};
+use crate::lanes::{Gather, STRIDE, Simd};
 use crate::palette::JointMatrix;
 use crate::streams::{JointIndex, Weight};
 
@@ -37,6 +37,14 @@ fn transpose4x2(_proof: Avx2, a: __m256, b: __m256, c: __m256, d: __m256) -> [__
             _mm256_castpd_ps(_mm256_unpackhi_pd(t1, t3)),
         ]
     }
+}
+
+/// Vertex `lo`'s and vertex `hi`'s matrices as their row-0–1 halves and one register
+/// `[lo row 2 | hi row 2]`.
+#[inline(always)]
+fn pair(_proof: Avx2, lo: (__m256, __m128), hi: (__m256, __m128)) -> (__m256, __m256, __m256) {
+    // SAFETY: `_proof` is a token, which exists only when the CPU has AVX2.
+    (lo.0, hi.0, unsafe { _mm256_set_m128(hi.1, lo.1) })
 }
 
 impl Simd for Avx2 {
@@ -109,6 +117,22 @@ impl Simd for Avx2 {
         }
     }
     #[inline(always)]
+    fn offsets<J: JointIndex>(self, joints: &[J], last: u32, out: &mut [u32; 8]) {
+        let bytes: &[u8] = bytemuck::cast_slice(&joints[..8]);
+        // SAFETY: `bytes` holds the 8 joints (8 bytes for u8, 16 for u16), exactly what
+        // each unaligned load reads; `out` has room for 8 u32; the token proves AVX2.
+        unsafe {
+            let idx = if core::mem::size_of::<J>() == 1 {
+                _mm256_cvtepu8_epi32(_mm_loadl_epi64(bytes.as_ptr().cast()))
+            } else {
+                _mm256_cvtepu16_epi32(_mm_loadu_si128(bytes.as_ptr().cast()))
+            };
+            let clamped = _mm256_min_epu32(idx, _mm256_set1_epi32(last as i32));
+            let o = _mm256_mullo_epi32(clamped, _mm256_set1_epi32(STRIDE as i32));
+            _mm256_storeu_si256(out.as_mut_ptr().cast(), o);
+        }
+    }
+    #[inline(always)]
     fn mat_scale(self, m: (__m256, __m128), w: f32) -> (__m256, __m128) {
         // SAFETY: the token proves AVX2.
         unsafe { (_mm256_mul_ps(m.0, _mm256_set1_ps(w)), _mm_mul_ps(m.1, _mm_set1_ps(w))) }
@@ -120,21 +144,24 @@ impl Simd for Avx2 {
     }
     #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> (__m256, __m128)) -> [__m256; 12] {
-        let m = [f(0), f(1), f(2), f(3), f(4), f(5), f(6), f(7)];
+        // Vertices are blended in the order 0, 4, 1, 5, 2, 6, 3, 7 and each row 2 is
+        // paired with its partner's as soon as both exist, so at most twelve registers
+        // of matrix state are live (eight row-0–1 halves and four row-2 pairs) instead
+        // of sixteen: the blend then runs without spilling.
+        let (a0, a4, p0) = pair(self, f(0), f(4));
+        let (a1, a5, p1) = pair(self, f(1), f(5));
+        let (a2, a6, p2) = pair(self, f(2), f(6));
+        let (a3, a7, p3) = pair(self, f(3), f(7));
+        let r01 = [a0, a1, a2, a3, a4, a5, a6, a7];
+        let r2 = [p0, p1, p2, p3];
         // Rows 0–1: vertex i is [row0 | row1]; transposing vertices 0–3 and 4–7 in lane
         // gives [row0 col c | row1 col c] per group; a permute joins the groups.
-        let a = transpose4x2(self, m[0].0, m[1].0, m[2].0, m[3].0);
-        let b = transpose4x2(self, m[4].0, m[5].0, m[6].0, m[7].0);
+        let a = transpose4x2(self, r01[0], r01[1], r01[2], r01[3]);
+        let b = transpose4x2(self, r01[4], r01[5], r01[6], r01[7]);
+        // Row 2: lane halves already hold vertex i and i + 4; one in-lane transpose.
+        let r2 = transpose4x2(self, r2[0], r2[1], r2[2], r2[3]);
         // SAFETY: the token proves AVX2.
         unsafe {
-            // Row 2: pair vertex i with vertex i + 4, then one in-lane transpose.
-            let r2 = transpose4x2(
-                self,
-                _mm256_set_m128(m[4].1, m[0].1),
-                _mm256_set_m128(m[5].1, m[1].1),
-                _mm256_set_m128(m[6].1, m[2].1),
-                _mm256_set_m128(m[7].1, m[3].1),
-            );
             [
                 _mm256_permute2f128_ps::<0x20>(a[0], b[0]),
                 _mm256_permute2f128_ps::<0x20>(a[1], b[1]),
