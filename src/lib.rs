@@ -64,6 +64,7 @@ extern crate std;
 mod fmath;
 
 pub mod error;
+pub mod gltf;
 pub mod math;
 pub mod palette;
 pub mod skeleton;
