@@ -1,0 +1,727 @@
+//! The glTF pipeline shared by `examples/gltf.rs`, `tests/gltf_models.rs` and
+//! `tests/gltf_generated.rs`: load a `.glb` / `.gltf` (GLB binary chunk, base64 data
+//! URIs or files next to the model), sample an animation, build each skin's palette with
+//! `skinning::gltf::GltfSkeleton` and skin every skinned primitive with the default
+//! backend (`skinning::skin`).
+//!
+//! Joints, weights and inverse bind matrices are read from the accessors' raw bytes with
+//! `skinning::gltf::cast_elements` (in place when tightly packed and aligned) or
+//! `copy_strided` (interleaved views), keeping their glTF component types (`u8`/`u16`
+//! joints, `f32`/`u8n`/`u16n` weights) all the way into the kernel. Not supported, and
+//! reported as errors: sparse accessors and accessors without a buffer view, quantised
+//! positions, more than 8 influences.
+#![allow(dead_code)]
+
+use std::borrow::Cow;
+use std::path::Path;
+
+use glam::{Affine3A, Mat4, Quat, Vec3};
+use gltf::accessor::{DataType, Dimensions};
+use gltf::animation::Property;
+use gltf::animation::util::ReadOutputs;
+use gltf::mesh::Semantic;
+use skinning::gltf::{GltfSkeleton, cast_elements, copy_strided, inverse_binds_from_column_major};
+use skinning::skeleton::Trs;
+use skinning::streams::GltfSet;
+use skinning::{
+    InfluenceBuffer, JointIndex, JointMatrix, SkinInput, SkinOptions, SkinOutput, Unorm8, Unorm16,
+    Vec3Buffer, Vec4Buffer, Weight, WeightSumPolicy,
+};
+
+/// How a channel interpolates (glTF `sampler.interpolation`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interp {
+    /// Piecewise linear (rotations: three.js `slerpFlat`).
+    Linear,
+    /// Piecewise constant.
+    Step,
+    /// Cubic Hermite with in/out tangents: `values` holds `[in, value, out]` per key.
+    CubicSpline,
+}
+
+/// three.js r187 `Quaternion.slerpFlat` in f64, quaternions as `[x, y, z, w]`: equal
+/// keys copied exactly, shortest path, acos-based slerp without renormalising when
+/// `|dot| < 0.9995`, else lerp then normalise (see ../shared/models/README.md).
+pub fn slerp_flat(a: [f64; 4], b: [f64; 4], t: f64) -> [f64; 4] {
+    if t <= 0.0 {
+        return a;
+    }
+    if t >= 1.0 {
+        return b;
+    }
+    if a == b {
+        return a;
+    }
+    let mut b = b;
+    let mut dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
+    if dot < 0.0 {
+        b = b.map(|v| -v);
+        dot = -dot;
+    }
+    let (s, t) = if dot < 0.9995 {
+        let theta = dot.acos();
+        let sin = theta.sin();
+        (((1.0 - t) * theta).sin() / sin, (t * theta).sin() / sin)
+    } else {
+        (1.0 - t, t)
+    };
+    let r = [0, 1, 2, 3].map(|i| a[i] * s + b[i] * t);
+    if dot < 0.9995 {
+        return r;
+    }
+    let f = 1.0 / (r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]).sqrt();
+    r.map(|v| v * f)
+}
+
+/// Samples one channel at time `t` (seconds) in f64 and rounds once to f32, as three.js
+/// does; times outside the key range clamp to the first or last key.
+///
+/// `values` holds one element per key (three, `[in, value, out]`, for CUBICSPLINE);
+/// [`check_channel`] must have accepted the lengths. `rotation` selects `slerp_flat` for
+/// LINEAR and renormalisation for CUBICSPLINE.
+pub fn sample<const N: usize>(
+    times: &[f32],
+    values: &[[f32; N]],
+    interp: Interp,
+    rotation: bool,
+    t: f64,
+) -> [f32; N] {
+    let cubic = interp == Interp::CubicSpline;
+    let key = |k: usize| if cubic { values[3 * k + 1] } else { values[k] };
+    let n = times.len();
+    if n == 0 {
+        return [0.0; N];
+    }
+    if n == 1 || t <= f64::from(times[0]) {
+        return key(0);
+    }
+    if t >= f64::from(times[n - 1]) {
+        return key(n - 1);
+    }
+    // times[i0] <= t < times[i1] (clamped so that unsorted times cannot index out).
+    let i1 = times.partition_point(|&k| f64::from(k) <= t).clamp(1, n - 1);
+    let i0 = i1 - 1;
+    let (t0, t1) = (f64::from(times[i0]), f64::from(times[i1]));
+    let alpha = if t1 > t0 { ((t - t0) / (t1 - t0)).clamp(0.0, 1.0) } else { 0.0 };
+    let f64s = |v: [f32; N]| v.map(f64::from);
+    let out: [f64; N] = match interp {
+        Interp::Step => return key(i0),
+        Interp::Linear if rotation && N == 4 => {
+            let (a, b) = (f64s(key(i0)), f64s(key(i1)));
+            let r = slerp_flat([a[0], a[1], a[2], a[3]], [b[0], b[1], b[2], b[3]], alpha);
+            core::array::from_fn(|i| r[i])
+        }
+        Interp::Linear => {
+            let (a, b) = (f64s(key(i0)), f64s(key(i1)));
+            core::array::from_fn(|i| a[i] * (1.0 - alpha) + b[i] * alpha)
+        }
+        Interp::CubicSpline => {
+            // glTF 2.0 appendix C (three.js GLTFCubicSplineInterpolant): Hermite basis,
+            // tangents scaled by the key interval.
+            let td = t1 - t0;
+            let (p, pp) = (alpha, alpha * alpha);
+            let ppp = pp * p;
+            let s2 = -2.0 * ppp + 3.0 * pp;
+            let s3 = ppp - pp;
+            let s0 = 1.0 - s2;
+            let s1 = s3 - pp + p;
+            let p0 = f64s(values[3 * i0 + 1]);
+            let m0 = f64s(values[3 * i0 + 2]);
+            let p1 = f64s(values[3 * i1 + 1]);
+            let m1 = f64s(values[3 * i1]);
+            let mut r: [f64; N] = core::array::from_fn(|i| {
+                s0 * p0[i] + s1 * m0[i] * td + s2 * p1[i] + s3 * m1[i] * td
+            });
+            if rotation {
+                let len = r.iter().map(|v| v * v).sum::<f64>().sqrt();
+                if len > 0.0 {
+                    r.iter_mut().for_each(|v| *v /= len);
+                }
+            }
+            r
+        }
+    };
+    out.map(|v| v as f32)
+}
+
+/// Checks that a channel has keys and one output (three for CUBICSPLINE) per key.
+pub fn check_channel(keys: usize, values: usize, interp: Interp) -> Result<(), String> {
+    let per_key = if interp == Interp::CubicSpline { 3 } else { 1 };
+    if keys == 0 {
+        return Err("animation sampler without keys".into());
+    }
+    if keys.checked_mul(per_key) != Some(values) {
+        return Err(format!(
+            "animation sampler: {keys} keys need {} {interp:?} outputs, found {values}",
+            keys.saturating_mul(per_key)
+        ));
+    }
+    Ok(())
+}
+
+/// A loaded glTF file with its skins' skeletons.
+pub struct Model {
+    /// The parsed document.
+    pub doc: gltf::Document,
+    /// Buffer contents, by buffer index (each at least the declared `byteLength`).
+    pub buffers: Vec<Vec<u8>>,
+    /// One skeleton per skin, by skin index.
+    pub skeletons: Vec<GltfSkeleton>,
+}
+
+/// One skinned primitive's result.
+pub struct Skinned {
+    /// The glTF node carrying the mesh and the skin.
+    pub node: usize,
+    /// The mesh index.
+    pub mesh: usize,
+    /// The primitive index within the mesh.
+    pub primitive: usize,
+    /// The skin index.
+    pub skin: usize,
+    /// Number of skin joints (palette length).
+    pub joints: usize,
+    /// Influence slots per vertex (4 or 8).
+    pub influences: usize,
+    /// The joint index type as the kernel saw it (`u8`, `u16`).
+    pub joint_type: &'static str,
+    /// The weight type as the kernel saw it (`f32`, `u8n`, `u16n`).
+    pub weight_type: &'static str,
+    /// World-space positions.
+    pub positions: Vec<[f32; 3]>,
+    /// World-space normals (not renormalised), if the primitive has `NORMAL`.
+    pub normals: Option<Vec<[f32; 3]>>,
+    /// World-space tangents (w copied), if the primitive has `TANGENT`.
+    pub tangents: Option<Vec<[f32; 4]>>,
+    /// Triangle indices (mode TRIANGLES only; for `--obj`).
+    pub triangles: Option<Vec<u32>>,
+}
+
+/// One frame: every skin's palette and every skinned primitive.
+pub struct Frame {
+    /// `palettes[s][i]`: skin `s`, joint `i`: `world(joint_i) · IBM_i`.
+    pub palettes: Vec<Vec<JointMatrix>>,
+    /// Skinned primitives in output order (see [`Model::skin_all`]).
+    pub skinned: Vec<Skinned>,
+}
+
+/// Decodes standard or URL-safe base64 (padding optional).
+fn decode_base64(s: &str) -> Result<Vec<u8>, String> {
+    let mut out = Vec::with_capacity(s.len() / 4 * 3 + 3);
+    let (mut acc, mut bits) = (0u32, 0u32);
+    for (i, c) in s.bytes().enumerate() {
+        let v = match c {
+            b'A'..=b'Z' => c - b'A',
+            b'a'..=b'z' => c - b'a' + 26,
+            b'0'..=b'9' => c - b'0' + 52,
+            b'+' | b'-' => 62,
+            b'/' | b'_' => 63,
+            b'=' => break,
+            _ => return Err(format!("data URI: byte {i} ({c:#04x}) is not base64")),
+        };
+        acc = (acc << 6 | u32::from(v)) & 0xff_ffff;
+        bits += 6;
+        if bits >= 8 {
+            bits -= 8;
+            out.push((acc >> bits) as u8);
+        }
+    }
+    Ok(out)
+}
+
+/// A JOINTS_n accessor's elements, in their component type.
+enum Joints<'a> {
+    U8(Cow<'a, [[u8; 4]]>),
+    U16(Cow<'a, [[u16; 4]]>),
+}
+
+/// A WEIGHTS_n accessor's elements, in their component type.
+enum Weights<'a> {
+    F32(Cow<'a, [[f32; 4]]>),
+    U8(Cow<'a, [[Unorm8; 4]]>),
+    U16(Cow<'a, [[Unorm16; 4]]>),
+}
+
+/// The sets' slices if every set is the variant `pick` accepts, else `None`.
+fn all<'s, S, T: 's>(
+    sets: &'s [S],
+    pick: impl Fn(&'s S) -> Option<&'s Cow<'s, [T]>>,
+) -> Option<Vec<&'s [T]>>
+where
+    [T]: ToOwned,
+{
+    sets.iter().map(|s| pick(s).map(|c| &c[..])).collect()
+}
+
+/// Widens `[T; 4]` elements (exactly: u8 → u16, unorm → f32).
+fn widen<T: Copy, U>(c: &[[T; 4]], f: impl Fn(T) -> U) -> Vec<[U; 4]> {
+    c.iter().map(|v| v.map(&f)).collect()
+}
+
+impl Model {
+    /// Loads a `.glb` or `.gltf` file; external buffers are looked up next to it.
+    pub fn load(path: &Path) -> Result<Model, String> {
+        let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        Model::from_slice(&bytes, path.parent()).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// Parses glTF JSON or GLB bytes; `base` is where relative buffer URIs resolve
+    /// (`None`: only the GLB chunk and data URIs are allowed).
+    pub fn from_slice(bytes: &[u8], base: Option<&Path>) -> Result<Model, String> {
+        let g = gltf::Gltf::from_slice(bytes).map_err(|e| e.to_string())?;
+        let mut buffers = Vec::new();
+        for b in g.buffers() {
+            let data = match b.source() {
+                gltf::buffer::Source::Bin => g.blob.clone().ok_or("GLB without a BIN chunk")?,
+                gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
+                    let (head, data) = uri.split_once(',').ok_or("data URI without a comma")?;
+                    if !head.ends_with(";base64") {
+                        return Err(format!("buffer {}: only base64 data URIs", b.index()));
+                    }
+                    decode_base64(data)?
+                }
+                gltf::buffer::Source::Uri(uri) => {
+                    let base = base.ok_or(format!("buffer {}: external URI {uri}", b.index()))?;
+                    let p = base.join(uri);
+                    std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?
+                }
+            };
+            if data.len() < b.length() {
+                return Err(format!(
+                    "buffer {}: {} bytes, byteLength says {}",
+                    b.index(),
+                    data.len(),
+                    b.length()
+                ));
+            }
+            buffers.push(data);
+        }
+        let mut model = Model { doc: g.document, buffers, skeletons: Vec::new() };
+        model.skeletons = model.build_skeletons()?;
+        Ok(model)
+    }
+
+    /// An accessor's elements as `T` (`size_of::<T>()` must be the accessor's element
+    /// size and `component` its component type): borrowed from the buffer when tightly
+    /// packed and aligned, copied (`copy_strided`) otherwise.
+    fn elements<T: bytemuck::Pod>(
+        &self,
+        a: &gltf::Accessor,
+        component: DataType,
+    ) -> Result<Cow<'_, [T]>, String> {
+        let what = || format!("accessor {}", a.index());
+        let size = std::mem::size_of::<T>();
+        if a.data_type() != component || a.size() != size {
+            return Err(format!(
+                "{}: {:?} {:?}, expected {size}-byte elements of {component:?}",
+                what(),
+                a.data_type(),
+                a.dimensions()
+            ));
+        }
+        if a.sparse().is_some() {
+            return Err(format!("{}: sparse accessors are not supported", what()));
+        }
+        let Some(view) = a.view() else {
+            return Err(format!("{}: no buffer view (all zeros) is not supported", what()));
+        };
+        let buffer = &self.buffers[view.buffer().index()];
+        let bytes = buffer
+            .get(view.offset()..view.offset().saturating_add(view.length()))
+            .and_then(|v| v.get(a.offset()..))
+            .ok_or(format!("{}: buffer view {} out of its buffer", what(), view.index()))?;
+        let stride = view.stride().unwrap_or(size);
+        // A stride is at least an element, so this bounds the allocation below by the file.
+        if a.count() > bytes.len() / size {
+            return Err(format!(
+                "{}: {} elements overrun buffer view {}",
+                what(),
+                a.count(),
+                view.index()
+            ));
+        }
+        let packed = a.count().checked_mul(size).filter(|_| stride == size);
+        if let Some(s) = packed.and_then(|n| bytes.get(..n)).and_then(cast_elements) {
+            return Ok(Cow::Borrowed(s));
+        }
+        let mut out = vec![T::zeroed(); a.count()];
+        copy_strided(bytes, stride, &mut out).map_err(|e| format!("{}: {e}", what()))?;
+        Ok(Cow::Owned(out))
+    }
+
+    fn joints(&self, a: &gltf::Accessor) -> Result<Joints<'_>, String> {
+        if a.dimensions() != Dimensions::Vec4 {
+            return Err(format!("JOINTS accessor {} is not VEC4", a.index()));
+        }
+        match a.data_type() {
+            DataType::U8 => Ok(Joints::U8(self.elements(a, DataType::U8)?)),
+            DataType::U16 => Ok(Joints::U16(self.elements(a, DataType::U16)?)),
+            t => Err(format!("JOINTS accessor {}: component type {t:?}", a.index())),
+        }
+    }
+
+    fn weights(&self, a: &gltf::Accessor) -> Result<Weights<'_>, String> {
+        if a.dimensions() != Dimensions::Vec4 {
+            return Err(format!("WEIGHTS accessor {} is not VEC4", a.index()));
+        }
+        match (a.data_type(), a.normalized()) {
+            (DataType::F32, _) => Ok(Weights::F32(self.elements(a, DataType::F32)?)),
+            (DataType::U8, true) => Ok(Weights::U8(self.elements(a, DataType::U8)?)),
+            (DataType::U16, true) => Ok(Weights::U16(self.elements(a, DataType::U16)?)),
+            (t, n) => Err(format!("WEIGHTS accessor {}: {t:?}, normalized {n}", a.index())),
+        }
+    }
+
+    fn vectors<T: bytemuck::Pod>(&self, a: &gltf::Accessor) -> Result<Cow<'_, [T]>, String> {
+        self.elements(a, DataType::F32)
+    }
+
+    /// Every skin's skeleton, with the skin's inverse bind matrices (identity if absent).
+    fn build_skeletons(&self) -> Result<Vec<GltfSkeleton>, String> {
+        let parents = self.node_parents();
+        let mut out = Vec::new();
+        for s in self.doc.skins() {
+            let joints: Vec<usize> = s.joints().map(|j| j.index()).collect();
+            let ibm: Vec<[f32; 16]> = match s.inverse_bind_matrices() {
+                Some(a) if a.dimensions() == Dimensions::Mat4 => {
+                    self.elements(&a, DataType::F32)?.into_owned()
+                }
+                Some(a) => {
+                    return Err(format!("skin {}: accessor {} is not MAT4", s.index(), a.index()));
+                }
+                None => vec![Mat4::IDENTITY.to_cols_array(); joints.len()],
+            };
+            let ibm = inverse_binds_from_column_major(&ibm);
+            let skeleton = GltfSkeleton::new(&parents, &joints, &ibm)
+                .map_err(|e| format!("skin {}: {e}", s.index()))?;
+            out.push(skeleton);
+        }
+        Ok(out)
+    }
+
+    /// Every node's parent (`None` for roots).
+    pub fn node_parents(&self) -> Vec<Option<usize>> {
+        let mut parents = vec![None; self.doc.nodes().len()];
+        for n in self.doc.nodes() {
+            for c in n.children() {
+                parents[c.index()] = Some(n.index());
+            }
+        }
+        parents
+    }
+
+    /// The duration of animation `anim`: its largest key time.
+    pub fn duration(&self, anim: usize) -> Result<f64, String> {
+        let a = self.doc.animations().nth(anim).ok_or(format!("no animation {anim}"))?;
+        let mut d = 0.0f64;
+        for c in a.channels() {
+            let times = self.vectors::<f32>(&c.sampler().input())?;
+            d = times.iter().fold(d, |d, &t| d.max(f64::from(t)));
+        }
+        Ok(d)
+    }
+
+    /// Every node's local transform as authored, with animation `anim` sampled at time
+    /// `t` (seconds) applied on top (an animated node given by a matrix is decomposed
+    /// into TRS first, as three.js does).
+    pub fn node_locals(&self, anim: Option<(usize, f64)>) -> Result<Vec<Affine3A>, String> {
+        let mut trs: Vec<Option<Trs>> = Vec::new();
+        let mut matrices: Vec<Affine3A> = Vec::new();
+        for n in self.doc.nodes() {
+            let (t, m) = match n.transform() {
+                gltf::scene::Transform::Matrix { matrix } => {
+                    (None, Affine3A::from_mat4(Mat4::from_cols_array_2d(&matrix)))
+                }
+                gltf::scene::Transform::Decomposed { translation, rotation, scale } => {
+                    let t = Trs {
+                        translation: Vec3::from(translation),
+                        rotation: Quat::from_array(rotation),
+                        scale: Vec3::from(scale),
+                    };
+                    (Some(t), Affine3A::IDENTITY)
+                }
+            };
+            trs.push(t);
+            matrices.push(m);
+        }
+        if let Some((index, t)) = anim {
+            let a = self.doc.animations().nth(index).ok_or(format!("no animation {index}"))?;
+            for c in a.channels() {
+                let what = |e: String| format!("animation {index} channel {}: {e}", c.index());
+                let interp = match c.sampler().interpolation() {
+                    gltf::animation::Interpolation::Linear => Interp::Linear,
+                    gltf::animation::Interpolation::Step => Interp::Step,
+                    gltf::animation::Interpolation::CubicSpline => Interp::CubicSpline,
+                };
+                let times = self.vectors::<f32>(&c.sampler().input()).map_err(what)?;
+                let output = c.sampler().output();
+                let node = c.target().node().index();
+                let entry = || {
+                    let (scale, rotation, translation) =
+                        Mat4::from(matrices[node]).to_scale_rotation_translation();
+                    Trs { translation, rotation, scale }
+                };
+                match c.target().property() {
+                    Property::Translation => {
+                        let v = self.vectors::<[f32; 3]>(&output).map_err(what)?;
+                        check_channel(times.len(), v.len(), interp).map_err(what)?;
+                        let e = trs[node].get_or_insert_with(entry);
+                        e.translation = Vec3::from(sample(&times, &v, interp, false, t));
+                    }
+                    Property::Scale => {
+                        let v = self.vectors::<[f32; 3]>(&output).map_err(what)?;
+                        check_channel(times.len(), v.len(), interp).map_err(what)?;
+                        let e = trs[node].get_or_insert_with(entry);
+                        e.scale = Vec3::from(sample(&times, &v, interp, false, t));
+                    }
+                    Property::Rotation => {
+                        let v = self.rotations(&c).map_err(what)?;
+                        check_channel(times.len(), v.len(), interp).map_err(what)?;
+                        let e = trs[node].get_or_insert_with(entry);
+                        e.rotation = Quat::from_array(sample(&times, &v, interp, true, t));
+                    }
+                    Property::MorphTargetWeights => {}
+                }
+            }
+        }
+        Ok(trs.iter().zip(matrices).map(|(t, m)| t.map_or(m, |t| t.to_affine())).collect())
+    }
+
+    /// A rotation channel's outputs: `f32` as stored, normalised integers through the
+    /// `gltf` reader.
+    fn rotations(&self, c: &gltf::animation::Channel) -> Result<Cow<'_, [[f32; 4]]>, String> {
+        let output = c.sampler().output();
+        if output.data_type() == DataType::F32 {
+            return self.vectors::<[f32; 4]>(&output);
+        }
+        // The reader's iterators assume at least one element.
+        if output.count() == 0 || output.sparse().is_some() {
+            return Err(format!("accessor {}: empty or sparse", output.index()));
+        }
+        match c.reader(|b| Some(&self.buffers[b.index()][..])).read_outputs() {
+            Some(ReadOutputs::Rotations(r)) => Ok(Cow::Owned(r.into_f32().collect())),
+            _ => Err(format!("accessor {}: unreadable rotations", output.index())),
+        }
+    }
+
+    /// Each skin's palette for the given node locals (one per glTF node).
+    pub fn palettes(&self, locals: &[Affine3A]) -> Result<Vec<Vec<JointMatrix>>, String> {
+        self.skeletons
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let mut scratch = s.scratch();
+                let mut palette = vec![JointMatrix::IDENTITY; s.joint_count()];
+                s.compute_palette(locals, &mut scratch, &mut palette)
+                    .map_err(|e| format!("skin {i}: {e}"))?;
+                Ok(palette)
+            })
+            .collect()
+    }
+
+    /// The whole pipeline for one pose: `None` is the rest pose as authored,
+    /// `Some((i, t))` animation `i` at `t` seconds.
+    pub fn frame(&self, anim: Option<(usize, f64)>) -> Result<Frame, String> {
+        let locals = self.node_locals(anim)?;
+        let palettes = self.palettes(&locals)?;
+        let skinned = self.skin_all(&palettes)?;
+        Ok(Frame { palettes, skinned })
+    }
+
+    /// Skins every skinned primitive, in output order: each node that has both a mesh
+    /// and a skin, in ascending node index; that mesh's primitives that have `JOINTS_0`,
+    /// in their order.
+    pub fn skin_all(&self, palettes: &[Vec<JointMatrix>]) -> Result<Vec<Skinned>, String> {
+        let mut out = Vec::new();
+        for node in self.doc.nodes() {
+            let (Some(mesh), Some(skin)) = (node.mesh(), node.skin()) else { continue };
+            for prim in mesh.primitives() {
+                if prim.get(&Semantic::Joints(0)).is_none() {
+                    continue;
+                }
+                let what = |e: String| {
+                    format!(
+                        "node {} mesh {} primitive {}: {e}",
+                        node.index(),
+                        mesh.index(),
+                        prim.index()
+                    )
+                };
+                let palette = &palettes[skin.index()];
+                let mut s = self.skin_primitive(&prim, palette).map_err(what)?;
+                (s.node, s.mesh, s.primitive, s.skin) =
+                    (node.index(), mesh.index(), prim.index(), skin.index());
+                out.push(s);
+            }
+        }
+        Ok(out)
+    }
+
+    fn skin_primitive(
+        &self,
+        prim: &gltf::Primitive,
+        palette: &[JointMatrix],
+    ) -> Result<Skinned, String> {
+        let attr = |s: Semantic| prim.get(&s);
+        let pos = self.vectors::<[f32; 3]>(&attr(Semantic::Positions).ok_or("no POSITION")?)?;
+        let nrm = attr(Semantic::Normals).map(|a| self.vectors::<[f32; 3]>(&a)).transpose()?;
+        let tan = attr(Semantic::Tangents).map(|a| self.vectors::<[f32; 4]>(&a)).transpose()?;
+        let sets = if attr(Semantic::Joints(1)).is_some() { 2 } else { 1 };
+        if attr(Semantic::Joints(2)).is_some() || attr(Semantic::Weights(2)).is_some() {
+            return Err("more than 8 influences (JOINTS_2/WEIGHTS_2)".into());
+        }
+        let mut joints = Vec::new();
+        let mut weights = Vec::new();
+        for s in 0..sets as u32 {
+            joints.push(self.joints(&attr(Semantic::Joints(s)).ok_or(format!("no JOINTS_{s}"))?)?);
+            weights
+                .push(self.weights(&attr(Semantic::Weights(s)).ok_or(format!("no WEIGHTS_{s}"))?)?);
+        }
+        if attr(Semantic::Weights(sets as u32)).is_some() {
+            return Err(format!("WEIGHTS_{sets} without JOINTS_{sets}"));
+        }
+        let job = Job { palette, pos: &pos, nrm: nrm.as_deref(), tan: tan.as_deref() };
+        let mut s = job.run_joints(&joints, &weights)?;
+        s.triangles = self.triangles(prim, pos.len());
+        Ok(s)
+    }
+
+    /// A TRIANGLES primitive's indices (`0..n` when unindexed), if every index is below
+    /// `n`; `None` for other modes or bad indices.
+    fn triangles(&self, prim: &gltf::Primitive, n: usize) -> Option<Vec<u32>> {
+        if prim.mode() != gltf::mesh::Mode::Triangles {
+            return None;
+        }
+        let indices: Vec<u32> = match prim.indices() {
+            None => (0..u32::try_from(n).ok()?).collect(),
+            // The reader's iterators assume at least one element.
+            Some(a) if a.count() == 0 || a.sparse().is_some() => return None,
+            Some(_) => {
+                let r = prim.reader(|b| Some(&self.buffers[b.index()][..]));
+                r.read_indices()?.into_u32().collect()
+            }
+        };
+        let ok = indices.len().is_multiple_of(3) && indices.iter().all(|&i| (i as usize) < n);
+        ok.then_some(indices)
+    }
+}
+
+/// The world-space positions of every skinned primitive as the example's `--out`
+/// writes them: float32 little-endian, `[n, 3]` per primitive, concatenated.
+pub fn positions_le_bytes(skinned: &[Skinned]) -> Vec<u8> {
+    skinned
+        .iter()
+        .flat_map(|s| s.positions.iter().flatten())
+        .flat_map(|c| c.to_le_bytes())
+        .collect()
+}
+
+/// One primitive's bind-pose streams and its skin's palette.
+struct Job<'a> {
+    palette: &'a [JointMatrix],
+    pos: &'a [[f32; 3]],
+    nrm: Option<&'a [[f32; 3]]>,
+    tan: Option<&'a [[f32; 4]]>,
+}
+
+impl Job<'_> {
+    /// Joint sets of one type go in as they are; mixed `u8`/`u16` sets are widened to
+    /// `u16`.
+    fn run_joints(
+        &self,
+        joints: &[Joints<'_>],
+        weights: &[Weights<'_>],
+    ) -> Result<Skinned, String> {
+        if let Some(u8s) = all(joints, |j| if let Joints::U8(c) = j { Some(c) } else { None }) {
+            return self.run_weights(&u8s, weights);
+        }
+        let wide: Vec<Cow<'_, [[u16; 4]]>> = joints
+            .iter()
+            .map(|j| match j {
+                Joints::U8(c) => Cow::Owned(widen(c, u16::from)),
+                Joints::U16(c) => Cow::Borrowed(&c[..]),
+            })
+            .collect();
+        self.run_weights(&wide.iter().map(|c| &c[..]).collect::<Vec<_>>(), weights)
+    }
+
+    /// Weight sets of one type go in as they are; mixed types are converted to `f32`.
+    fn run_weights<J: JointIndex + Named>(
+        &self,
+        joints: &[&[[J; 4]]],
+        weights: &[Weights<'_>],
+    ) -> Result<Skinned, String> {
+        if let Some(u8s) = all(weights, |w| if let Weights::U8(c) = w { Some(c) } else { None }) {
+            return self.run(joints, &u8s);
+        }
+        if let Some(u16s) = all(weights, |w| if let Weights::U16(c) = w { Some(c) } else { None }) {
+            return self.run(joints, &u16s);
+        }
+        let f32s: Vec<Cow<'_, [[f32; 4]]>> = weights
+            .iter()
+            .map(|w| match w {
+                Weights::F32(c) => Cow::Borrowed(&c[..]),
+                Weights::U8(c) => Cow::Owned(widen(c, Weight::to_f32)),
+                Weights::U16(c) => Cow::Owned(widen(c, Weight::to_f32)),
+            })
+            .collect();
+        self.run(joints, &f32s.iter().map(|c| &c[..]).collect::<Vec<_>>())
+    }
+
+    /// Skins with weights normalised as the reference does (each vertex divided by its
+    /// sum, all-zero → `(1, 0, …)`) and the default backend.
+    fn run<J: JointIndex + Named, W: Weight + Named>(
+        &self,
+        joints: &[&[[J; 4]]],
+        weights: &[&[[W; 4]]],
+    ) -> Result<Skinned, String> {
+        let e = |e: skinning::Error| e.to_string();
+        let sets: Vec<GltfSet<'_, J, W>> =
+            joints.iter().copied().zip(weights.iter().copied()).collect();
+        let mut infl =
+            InfluenceBuffer::from_gltf(&sets, self.palette.len(), WeightSumPolicy::Unchecked)
+                .map_err(e)?;
+        infl.normalize();
+        let pos = Vec3Buffer::from_interleaved(self.pos);
+        let mut out = Vec3Buffer::zeroed(self.pos.len());
+        let nrm = self.nrm.map(Vec3Buffer::from_interleaved);
+        let mut out_n = self.nrm.map(|n| Vec3Buffer::zeroed(n.len()));
+        let tan = self.tan.map(Vec4Buffer::from_interleaved);
+        let mut out_t = self.tan.map(|t| Vec4Buffer::zeroed(t.len()));
+        let mut input = SkinInput::new(pos.planes().map_err(e)?);
+        let mut output = SkinOutput::new(out.planes_mut().map_err(e)?);
+        if let (Some(n), Some(o)) = (&nrm, &mut out_n) {
+            input = input.with_normals(n.planes().map_err(e)?);
+            output = output.with_normals(o.planes_mut().map_err(e)?);
+        }
+        if let (Some(t), Some(o)) = (&tan, &mut out_t) {
+            input = input.with_tangents(t.planes().map_err(e)?);
+            output = output.with_tangents(o.planes_mut().map_err(e)?);
+        }
+        skinning::skin(self.palette, &infl.view(), &input, &mut output, SkinOptions::default())
+            .map_err(e)?;
+        Ok(Skinned {
+            node: 0,
+            mesh: 0,
+            primitive: 0,
+            skin: 0,
+            joints: self.palette.len(),
+            influences: infl.slots(),
+            joint_type: J::NAME,
+            weight_type: W::NAME,
+            positions: out.to_interleaved(),
+            normals: out_n.map(|b| b.to_interleaved()),
+            tangents: out_t.map(|b| b.to_interleaved()),
+            triangles: None,
+        })
+    }
+}
+
+/// The glTF component type names the example prints.
+trait Named {
+    const NAME: &'static str;
+}
+macro_rules! named {
+    ($($t:ty => $n:literal),*) => { $(impl Named for $t { const NAME: &'static str = $n; })* };
+}
+named!(u8 => "u8", u16 => "u16", f32 => "f32", Unorm8 => "u8n", Unorm16 => "u16n");
