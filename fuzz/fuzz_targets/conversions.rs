@@ -447,7 +447,9 @@ fn run<J: FuzzJoint, W: FuzzWeight>(inp: &Input<J, W>, width: usize) {
             "normalize_weights wrote on error"
         );
     } else {
-        for v in 0..n {
+        // Success means every plane had the first one's length (with one plane, that
+        // may differ from `n`).
+        for v in 0..planes.first().map_or(0, |p| p.len()) {
             let b: Vec<W> = before.iter().map(|p| p[v]).collect();
             let a: Vec<W> = planes.iter().map(|p| p[v]).collect();
             check_normalized("normalize_weights", v, &b, &a);
