@@ -375,6 +375,42 @@ fn output_tangents_shorter_than_input() {
 }
 
 #[test]
+fn planes_of_one_stream_differ_in_length() {
+    // A stream whose planes disagree cannot even become a view, so no call is made and
+    // nothing can be written. Each plane in turn is the odd one out (x is the reference).
+    let pm = |axis, expected, found| Error::PlaneMismatch { axis, expected, found };
+    let ok = plane(N, 0);
+    for (i, axis) in ['y', 'z', 'w'].into_iter().enumerate() {
+        for found in [0, N - 1, N + 1] {
+            let odd = plane(found, 1);
+            let p = |k: usize| if k == i + 1 { &odd[..] } else { &ok[..] };
+            if axis != 'w' {
+                assert_eq!(Vec3Planes::new(p(0), p(1), p(2)).unwrap_err(), pm(axis, N, found));
+            }
+            assert_eq!(Vec4Planes::new(p(0), p(1), p(2), p(3)).unwrap_err(), pm(axis, N, found));
+            let mut out: Vec<Vec<f32>> =
+                (0..4).map(|k| vec![SENTINEL; if k == i + 1 { found } else { N }]).collect();
+            let [x, y, z, w] = &mut out[..] else { unreachable!() };
+            if axis != 'w' {
+                assert_eq!(Vec3PlanesMut::new(x, y, z).unwrap_err(), pm(axis, N, found));
+            }
+            assert_eq!(Vec4PlanesMut::new(x, y, z, w).unwrap_err(), pm(axis, N, found));
+            assert!(out.iter().flatten().all(|f| f.to_bits() == SENTINEL_BITS));
+        }
+    }
+    // Owned buffers whose planes were resized apart report it the same way.
+    let mut b = Vec3Buffer::zeroed(N);
+    b.y.pop();
+    assert_eq!(b.planes().unwrap_err(), pm('y', N, N - 1));
+    assert_eq!(b.planes_mut().unwrap_err(), pm('y', N, N - 1));
+    let mut t = Vec4Buffer::zeroed(N);
+    t.w.push(SENTINEL);
+    assert_eq!(t.planes().unwrap_err(), pm('w', N, N + 1));
+    assert_eq!(t.planes_mut().unwrap_err(), pm('w', N, N + 1));
+    assert!(t.x.iter().all(|&f| f == 0.0) && t.w[N].to_bits() == SENTINEL_BITS);
+}
+
+#[test]
 fn unrequested_input_streams_are_not_checked() {
     // Normals and tangents are read only when their output is given: wrong lengths of
     // unused inputs are not an error.
