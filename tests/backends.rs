@@ -28,6 +28,7 @@ struct Case {
 
 /// A float from one of several classes: ordinary, tiny, denormal, huge, signed zeros,
 /// integers; never NaN or infinite (those are tested on their own below).
+#[cfg(not(miri))]
 fn value() -> impl Strategy<Value = f32> {
     prop_oneof![
         4 => -10.0f32..10.0,
@@ -42,8 +43,43 @@ fn value() -> impl Strategy<Value = f32> {
     ]
 }
 
-fn case() -> impl Strategy<Value = Case> {
+/// Vertex counts: 0…49 (every tail around lane widths 1, 4, 8 and 16) and random large
+/// ones. Under miri, which interprets every operation, only 0…3·8+1 (every AVX2 and SSE2
+/// tail, more than one full block of each) and palettes of up to 8 joints.
+#[cfg(not(miri))]
+fn sizes() -> impl Strategy<Value = (usize, usize, usize, usize)> {
     (prop_oneof![3 => 0usize..=49, 1 => 50usize..400], 1usize..=8, 0usize..17, 1usize..70)
+}
+
+#[cfg(miri)]
+fn sizes() -> impl Strategy<Value = (usize, usize, usize, usize)> {
+    (0usize..=25, 1usize..=8, 0usize..9, 1usize..9)
+}
+
+/// The same classes under miri, drawn from integers: proptest's float-range sampler
+/// costs seconds per value when interpreted, and a case holds hundreds of values.
+#[cfg(miri)]
+fn value() -> impl Strategy<Value = f32> {
+    (0u8..12, any::<u32>()).prop_map(|(class, r)| {
+        // A float in [0, 1) from the top 24 bits, then a signed one in [-1, 1).
+        let unit = (r >> 8) as f32 / (1u32 << 24) as f32;
+        let signed = 2.0 * unit - 1.0;
+        match class {
+            0..=3 => 10.0 * signed,
+            4 => 1e-30 * signed,
+            5 => f32::from_bits(1 + r % 0x007f_ffff),
+            6 => -f32::from_bits(1 + r % 0x007f_ffff),
+            7 => 1e30 * signed,
+            8 => 0.0,
+            9 => -0.0,
+            10 => (r % 2000) as f32 - 1000.0,
+            _ => 1e6 * signed,
+        }
+    })
+}
+
+fn case() -> impl Strategy<Value = Case> {
+    sizes()
         .prop_flat_map(|(n, slots, offset, pal)| {
             let total = n * slots;
             let plane = n + offset;

@@ -15,7 +15,12 @@ const SENTINEL: f32 = f32::from_bits(SENTINEL_BITS);
 
 /// Vertex count of the test meshes: two full AVX-512 blocks plus a tail of 5, so every
 /// backend runs both its block and its tail path.
+#[cfg(not(miri))]
 const N: usize = 37;
+/// Under miri (`.ci/miri`: no AVX-512, every operation interpreted): two full AVX2
+/// blocks plus a tail of 5.
+#[cfg(miri)]
+const N: usize = 21;
 
 /// Bind-pose input planes, each stream with its own length.
 struct Inputs {
