@@ -251,7 +251,7 @@ fn block<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const
     // O(K) per block): the per-vertex blend below then addresses them at constant
     // offsets instead of keeping 2·K slice pointers and lengths live.
     let l = S::LANES;
-    let Some(g) = Gather::<S::Idx, K>::new(s, palette, joints) else { return };
+    let Some(g) = Gather::<S, J, K>::new(palette, joints) else { return };
     let mut wb = [S::Wts::default(); K];
     for (d, w) in wb.iter_mut().zip(weights) {
         for (d, w) in d.as_mut().iter_mut().zip(&w[..l]) {

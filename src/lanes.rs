@@ -38,8 +38,6 @@ pub(crate) trait Simd: Copy {
     const LANES: usize;
     /// `LANES` floats, one per vertex.
     type F: Copy;
-    /// A block's joint indices for one slot (`[u32; LANES]`).
-    type Idx: Copy + Default + AsRef<[u32]> + AsMut<[u32]>;
     /// A block's weights for one slot (`[f32; LANES]`).
     type Wts: Copy + Default + AsRef<[f32]> + AsMut<[f32]>;
     /// One vertex's 3×4 matrix (12 floats) held in registers, in whatever arrangement
@@ -67,23 +65,22 @@ pub(crate) trait Simd: Copy {
     fn mat_scale(self, m: Self::M, w: f32) -> Self::M;
     /// Element-wise sum.
     fn mat_add(self, a: Self::M, b: Self::M) -> Self::M;
+    /// Whether this backend overrides [`Simd::gather`] with an unchecked load. Only
+    /// then does [`Gather::new`] range-check each slot's block (once per slot and
+    /// block) and hand out [`Gather::offset`], which does not compile otherwise; the
+    /// default `gather` indexes the palette with a bounds check and needs neither.
+    const UNCHECKED_GATHER: bool = false;
     /// Slot `k`'s palette matrix for lane `i` of a block, in registers. The default is
-    /// a bounds-checked index; backends may override it with an unchecked load, which
-    /// [`Gather`]'s invariant makes sound.
+    /// a bounds-checked index; backends may override it with an unchecked load at
+    /// [`Gather::offset`], which [`Gather`]'s invariant makes sound.
     #[inline(always)]
-    fn gather<const K: usize>(self, g: &Gather<'_, Self::Idx, K>, k: usize, i: usize) -> Self::M {
+    fn gather<J: crate::streams::JointIndex, const K: usize>(
+        self,
+        g: &Gather<'_, Self, J, K>,
+        k: usize,
+        i: usize,
+    ) -> Self::M {
         self.mat_load(g.matrix(k, i))
-    }
-    /// Palette byte offsets of one slot's block: `out[i] = min(joints[i], last) · 48`
-    /// for `i` in `0..LANES` (`joints` holds at least `LANES` entries). The clamp is what
-    /// [`Gather`]'s guarantee rests on, so an override must compute exactly this. The
-    /// default is a plain loop; backends write it with their integer vector instructions
-    /// (the compiler's own vectorisation of the loop needs a run-time overlap check).
-    #[inline(always)]
-    fn offsets<J: crate::streams::JointIndex>(self, joints: &[J], last: u32, out: &mut Self::Idx) {
-        for (d, j) in out.as_mut().iter_mut().zip(joints) {
-            *d = (j.index() as u32).min(last) * STRIDE;
-        }
     }
     /// Builds `LANES` matrices with `f(0)`, …, `f(LANES − 1)` and transposes them into
     /// twelve lane vectors (see the module docs for the exact contract).
@@ -91,56 +88,135 @@ pub(crate) trait Simd: Copy {
 }
 
 /// Size of one palette entry in bytes.
+#[cfg_attr(
+    not(any(target_arch = "x86_64", target_arch = "aarch64", target_feature = "simd128")),
+    allow(dead_code)
+)]
 pub(crate) const STRIDE: u32 = core::mem::size_of::<JointMatrix>() as u32;
 
-/// A block's palette addresses: for each of `K` slots and each lane, the byte offset of
-/// a palette entry, **each guaranteed to lie inside `palette`** (`offset + 48 ≤
-/// 48 · palette.len()`). The fields are private and [`Gather::new`] clamps every index
-/// into range, so the guarantee holds for every value of this type; backends rely on it
-/// to load without a bounds check.
+/// A block's joints, ready to address the palette: for each of `K` slots the block's
+/// `LANES` joint indices. When `S::UNCHECKED_GATHER`, **every index is guaranteed to lie
+/// inside `palette`**: the fields are private and [`Gather::new`] checks each slot's
+/// block against the palette (one vectorised maximum per slot), so the guarantee holds
+/// for every value of this type and backends rely on it to load without a bounds check.
 ///
-/// Joints were validated against the palette before the kernel runs, so the clamp never
-/// changes an index: it costs one vector `min` per slot per block and turns a
-/// per-influence branch into nothing.
-#[derive(Clone, Copy)]
-pub(crate) struct Gather<'p, I, const K: usize> {
+/// Joints were validated against the palette before the kernel runs, so the check
+/// always passes. Were it ever to fail (a validation bug), that slot reads joint 0 in
+/// every lane instead: the output is then wrong but every load stays in bounds. The
+/// scalar reference indexes with a bounds check and would panic on the same data, so
+/// the fuzz target, which compares every backend with it, would report such a bug.
+///
+/// The check per block replaces a clamp per influence: the per-influence work is then
+/// one load of the joint and one multiply-by-48 address computation on the integer
+/// units, which are otherwise idle while the vector units blend (computing offsets
+/// with vector instructions and extracting them to addresses cost vector-unit
+/// shuffles instead; see ARCHITECTURE.md).
+pub(crate) struct Gather<'p, S, J, const K: usize> {
     palette: &'p [JointMatrix],
-    offsets: [I; K],
+    joints: [&'p [J]; K],
+    _s: core::marker::PhantomData<S>,
 }
 
-impl<'p, I: Copy + Default + AsRef<[u32]> + AsMut<[u32]>, const K: usize> Gather<'p, I, K> {
-    /// Offsets for `joints[k][i]`, clamped to the palette; `None` for an empty palette.
-    /// Each of `joints` holds at least `S::LANES` entries.
+/// Joint indices for a slot whose block failed the range check: joint 0 in every lane.
+static ZEROS: [u16; MAX_LANES] = [0; MAX_LANES];
+
+impl<'p, S: Simd, J: crate::streams::JointIndex, const K: usize> Gather<'p, S, J, K> {
+    /// The block's joints of each slot (each holds at least `S::LANES` entries), checked
+    /// against the palette when `S::UNCHECKED_GATHER`; `None` for an empty palette.
     #[inline(always)]
-    pub(crate) fn new<S: Simd<Idx = I>, J: crate::streams::JointIndex>(
-        s: S,
-        palette: &'p [JointMatrix],
-        joints: &[&[J]; K],
-    ) -> Option<Self> {
-        // Joint indices are at most u16::MAX, so the clamped offset fits in u32.
-        let last = palette.len().checked_sub(1)?.min(usize::from(u16::MAX)) as u32;
-        let mut offsets = [I::default(); K];
-        for (o, js) in offsets.iter_mut().zip(joints) {
-            s.offsets(js, last, o);
+    pub(crate) fn new(palette: &'p [JointMatrix], joints: &[&'p [J]; K]) -> Option<Self> {
+        let last = palette.len().checked_sub(1)?;
+        let mut checked: [&'p [J]; K] = [&[]; K];
+        for (c, j) in checked.iter_mut().zip(joints) {
+            let j = &j[..S::LANES];
+            *c = if !S::UNCHECKED_GATHER || j.iter().fold(0, |m, j| m.max(j.index())) <= last {
+                j
+            } else {
+                // 32 zero bytes: at least `LANES` joints of either type.
+                &bytemuck::cast_slice::<u16, J>(&ZEROS)[..S::LANES]
+            };
         }
-        Some(Self { palette, offsets })
+        Some(Self { palette, joints: checked, _s: core::marker::PhantomData })
     }
 
-    /// The palette the offsets point into.
+    /// The palette the joints index.
+    #[cfg_attr(
+        not(any(target_arch = "x86_64", target_arch = "aarch64", target_feature = "simd128")),
+        allow(dead_code)
+    )]
     #[inline(always)]
     pub(crate) fn palette(&self) -> &'p [JointMatrix] {
         self.palette
     }
 
-    /// Byte offset of slot `k`, lane `i`: always `≤ 48 · (palette.len() − 1)`.
+    /// Joint index of slot `k`, lane `i`.
     #[inline(always)]
-    pub(crate) fn offset(&self, k: usize, i: usize) -> usize {
-        self.offsets[k].as_ref()[i] as usize
+    fn joint(&self, k: usize, i: usize) -> usize {
+        self.joints[k][i].index()
     }
 
-    /// The matrix of slot `k`, lane `i` (bounds-checked; never fails).
+    /// Byte offset of slot `k`, lane `i` into the palette: always
+    /// `≤ 48 · (palette.len() − 1)`. Only backends with `UNCHECKED_GATHER` may ask
+    /// (a compile-time check): for the others the block was not range-checked.
+    #[cfg_attr(
+        not(any(target_arch = "x86_64", target_arch = "aarch64", target_feature = "simd128")),
+        allow(dead_code)
+    )]
+    #[inline(always)]
+    pub(crate) fn offset(&self, k: usize, i: usize) -> usize {
+        const { assert!(S::UNCHECKED_GATHER) };
+        self.joint(k, i) * STRIDE as usize
+    }
+
+    /// The matrix of slot `k`, lane `i` (bounds-checked).
     #[inline(always)]
     pub(crate) fn matrix(&self, k: usize, i: usize) -> &'p JointMatrix {
-        &self.palette()[self.offset(k, i) / STRIDE as usize]
+        &self.palette[self.joint(k, i)]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::backend::scalar::Scalar;
+
+    /// Four entries; entry `j` holds `j` in every element.
+    fn palette() -> [JointMatrix; 4] {
+        core::array::from_fn(|j| JointMatrix::from_rows([[j as f32; 4]; 3]))
+    }
+
+    #[test]
+    fn empty_palette_gives_no_gather() {
+        let joints: [&[u16]; 1] = [&[0]];
+        assert!(Gather::<Scalar, u16, 1>::new(&[], &joints).is_none());
+    }
+
+    #[test]
+    fn bounds_checked_gather_indexes_the_palette() {
+        let pal = palette();
+        let joints: [&[u8]; 2] = [&[3], &[1]];
+        let g = Gather::<Scalar, u8, 2>::new(&pal, &joints).unwrap();
+        assert_eq!(g.matrix(0, 0).rows[0][0], 3.0);
+        assert_eq!(g.matrix(1, 0).rows[2][3], 1.0);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn unchecked_gather_offsets_are_in_bounds_even_for_unvalidated_joints() {
+        use crate::backend::x86_64::Sse2;
+        let pal = palette();
+        // Slot 0 is in range; slot 1 reaches past the palette (validation rules that
+        // out before the kernel runs), so it reads joint 0 in every lane.
+        for joints in
+            [[&[0u16, 3, 2, 1][..], &[1, 4, 1, 1][..]], [&[0, 3, 2, 1], &[1, 1, 1, u16::MAX]]]
+        {
+            let g = Gather::<Sse2, u16, 2>::new(&pal, &joints).unwrap();
+            let slot = |k| core::array::from_fn::<_, 4, _>(|i| g.offset(k, i));
+            assert_eq!(slot(0), [0, 3 * 48, 2 * 48, 48]);
+            assert_eq!(slot(1), [0; 4]);
+        }
+        let joints: [&[u8]; 1] = [&[3, 3, 0, 4]];
+        let g = Gather::<Sse2, u8, 1>::new(&pal, &joints).unwrap();
+        assert_eq!(core::array::from_fn::<_, 4, _>(|i| g.offset(0, i)), [0; 4]);
     }
 }

@@ -92,7 +92,6 @@ fn transpose4(
 
 impl Simd for Neon {
     const LANES: usize = 4;
-    type Idx = [u32; 4];
     type Wts = [f32; 4];
     type F = float32x4_t;
     type M = [float32x4_t; 3];
@@ -151,10 +150,11 @@ impl Simd for Neon {
             ]
         }
     }
+    const UNCHECKED_GATHER: bool = true;
     #[inline(always)]
-    fn gather<const K: usize>(
+    fn gather<J: JointIndex, const K: usize>(
         self,
-        g: &Gather<'_, [u32; 4], K>,
+        g: &Gather<'_, Self, J, K>,
         k: usize,
         i: usize,
     ) -> [float32x4_t; 3] {

@@ -87,7 +87,6 @@ fn join(lo: F4, hi: F4) -> F8 {
 
 impl lanes::Simd for Portable {
     const LANES: usize = 8;
-    type Idx = [u32; 8];
     type Wts = [f32; 8];
     type F = F8;
     type M = [F4; 3];

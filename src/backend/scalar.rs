@@ -29,7 +29,6 @@ impl Entry for Scalar {
 
 impl Simd for Scalar {
     const LANES: usize = 1;
-    type Idx = [u32; 1];
     type Wts = [f32; 1];
     type F = f32;
     type M = [f32; 12];

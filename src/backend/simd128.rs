@@ -78,7 +78,6 @@ fn transpose4(a: v128, b: v128, c: v128, d: v128) -> [v128; 4] {
 
 impl Simd for Simd128 {
     const LANES: usize = 4;
-    type Idx = [u32; 4];
     type Wts = [f32; 4];
     type F = v128;
     type M = [v128; 3];
@@ -132,8 +131,14 @@ impl Simd for Simd128 {
             ]
         }
     }
+    const UNCHECKED_GATHER: bool = true;
     #[inline(always)]
-    fn gather<const K: usize>(self, g: &Gather<'_, [u32; 4], K>, k: usize, i: usize) -> [v128; 3] {
+    fn gather<J: JointIndex, const K: usize>(
+        self,
+        g: &Gather<'_, Self, J, K>,
+        k: usize,
+        i: usize,
+    ) -> [v128; 3] {
         // `v128_load` has no alignment requirement.
         // SAFETY: `Gather` guarantees the offset addresses a whole 48-byte palette entry,
         // so the three 16-byte rows at +0, +16 and +32 bytes are in bounds.

@@ -5,7 +5,7 @@
 use core::arch::x86_64::*;
 
 use crate::kernel::{Entry, Job};
-use crate::lanes::{Gather, STRIDE, Simd};
+use crate::lanes::{Gather, Simd};
 use crate::palette::JointMatrix;
 use crate::streams::{JointIndex, Weight};
 
@@ -49,7 +49,6 @@ fn pair(_proof: Avx2, lo: (__m256, __m128), hi: (__m256, __m128)) -> (__m256, __
 
 impl Simd for Avx2 {
     const LANES: usize = 8;
-    type Idx = [u32; 8];
     type Wts = [f32; 8];
     type F = __m256;
     type M = (__m256, __m128);
@@ -102,10 +101,11 @@ impl Simd for Avx2 {
         // floats at a 16-byte aligned offset; the token proves AVX.
         unsafe { (_mm256_loadu_ps(r[0].as_ptr()), _mm_load_ps(r[2].as_ptr())) }
     }
+    const UNCHECKED_GATHER: bool = true;
     #[inline(always)]
-    fn gather<const K: usize>(
+    fn gather<J: JointIndex, const K: usize>(
         self,
-        g: &Gather<'_, [u32; 8], K>,
+        g: &Gather<'_, Self, J, K>,
         k: usize,
         i: usize,
     ) -> (__m256, __m128) {
@@ -114,22 +114,6 @@ impl Simd for Avx2 {
         unsafe {
             let m = g.palette().as_ptr().cast::<u8>().add(g.offset(k, i)).cast::<f32>();
             (_mm256_loadu_ps(m), _mm_load_ps(m.add(8)))
-        }
-    }
-    #[inline(always)]
-    fn offsets<J: JointIndex>(self, joints: &[J], last: u32, out: &mut [u32; 8]) {
-        let bytes: &[u8] = bytemuck::cast_slice(&joints[..8]);
-        // SAFETY: `bytes` holds the 8 joints (8 bytes for u8, 16 for u16), exactly what
-        // each unaligned load reads; `out` has room for 8 u32; the token proves AVX2.
-        unsafe {
-            let idx = if core::mem::size_of::<J>() == 1 {
-                _mm256_cvtepu8_epi32(_mm_loadl_epi64(bytes.as_ptr().cast()))
-            } else {
-                _mm256_cvtepu16_epi32(_mm_loadu_si128(bytes.as_ptr().cast()))
-            };
-            let clamped = _mm256_min_epu32(idx, _mm256_set1_epi32(last as i32));
-            let o = _mm256_mullo_epi32(clamped, _mm256_set1_epi32(STRIDE as i32));
-            _mm256_storeu_si256(out.as_mut_ptr().cast(), o);
         }
     }
     #[inline(always)]

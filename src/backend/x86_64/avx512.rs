@@ -6,7 +6,7 @@
 use core::arch::x86_64::*;
 
 use crate::kernel::{Entry, Job};
-use crate::lanes::{Gather, STRIDE, Simd};
+use crate::lanes::{Gather, Simd};
 use crate::palette::JointMatrix;
 use crate::streams::{JointIndex, Weight};
 
@@ -37,7 +37,6 @@ fn transpose4x4(_proof: Avx512, a: __m512, b: __m512, c: __m512, d: __m512) -> [
 
 impl Simd for Avx512 {
     const LANES: usize = 16;
-    type Idx = [u32; 16];
     type Wts = [f32; 16];
     type F = __m512;
     type M = __m512;
@@ -89,30 +88,19 @@ impl Simd for Avx512 {
         // are not read and cannot fault. The token proves AVX-512F.
         unsafe { _mm512_maskz_loadu_ps(0x0fff, m.rows[0].as_ptr()) }
     }
+    const UNCHECKED_GATHER: bool = true;
     #[inline(always)]
-    fn gather<const K: usize>(self, g: &Gather<'_, [u32; 16], K>, k: usize, i: usize) -> __m512 {
+    fn gather<J: JointIndex, const K: usize>(
+        self,
+        g: &Gather<'_, Self, J, K>,
+        k: usize,
+        i: usize,
+    ) -> __m512 {
         // SAFETY: `Gather` guarantees the offset addresses a whole 48-byte entry inside
         // the palette; the mask reads exactly those 12 floats. The token proves AVX-512F.
         unsafe {
             let m = g.palette().as_ptr().cast::<u8>().add(g.offset(k, i)).cast::<f32>();
             _mm512_maskz_loadu_ps(0x0fff, m)
-        }
-    }
-    #[inline(always)]
-    fn offsets<J: JointIndex>(self, joints: &[J], last: u32, out: &mut [u32; 16]) {
-        let bytes: &[u8] = bytemuck::cast_slice(&joints[..16]);
-        // SAFETY: `bytes` holds the 16 joints (16 bytes for u8, 32 for u16), exactly
-        // what each unaligned load reads; `out` has room for 16 u32; the token proves
-        // AVX-512F.
-        unsafe {
-            let idx = if core::mem::size_of::<J>() == 1 {
-                _mm512_cvtepu8_epi32(_mm_loadu_si128(bytes.as_ptr().cast()))
-            } else {
-                _mm512_cvtepu16_epi32(_mm256_loadu_si256(bytes.as_ptr().cast()))
-            };
-            let clamped = _mm512_min_epu32(idx, _mm512_set1_epi32(last as i32));
-            let o = _mm512_mullo_epi32(clamped, _mm512_set1_epi32(STRIDE as i32));
-            _mm512_storeu_si512(out.as_mut_ptr().cast(), o);
         }
     }
     #[inline(always)]

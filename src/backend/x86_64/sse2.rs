@@ -4,12 +4,9 @@
 use core::arch::x86_64::*;
 
 use crate::kernel::{Entry, Job};
-use crate::lanes::{Gather, STRIDE, Simd};
+use crate::lanes::{Gather, Simd};
 use crate::palette::JointMatrix;
 use crate::streams::{JointIndex, Weight};
-
-// `offsets` multiplies by 48 with two shifts.
-const _: () = assert!(STRIDE == 48);
 
 /// Proof that SSE2 is available (it is on every x86_64 CPU).
 #[derive(Clone, Copy, Debug)]
@@ -32,7 +29,6 @@ pub(super) fn transpose4(a: __m128, b: __m128, c: __m128, d: __m128) -> [__m128;
 
 impl Simd for Sse2 {
     const LANES: usize = 4;
-    type Idx = [u32; 4];
     type Wts = [f32; 4];
     type F = __m128;
     type M = [__m128; 3];
@@ -89,10 +85,11 @@ impl Simd for Sse2 {
             ]
         }
     }
+    const UNCHECKED_GATHER: bool = true;
     #[inline(always)]
-    fn gather<const K: usize>(
+    fn gather<J: JointIndex, const K: usize>(
         self,
-        g: &Gather<'_, [u32; 4], K>,
+        g: &Gather<'_, Self, J, K>,
         k: usize,
         i: usize,
     ) -> [__m128; 3] {
@@ -101,28 +98,6 @@ impl Simd for Sse2 {
         unsafe {
             let m = g.palette().as_ptr().cast::<u8>().add(g.offset(k, i)).cast::<f32>();
             [_mm_load_ps(m), _mm_load_ps(m.add(4)), _mm_load_ps(m.add(8))]
-        }
-    }
-    #[inline(always)]
-    fn offsets<J: JointIndex>(self, joints: &[J], last: u32, out: &mut [u32; 4]) {
-        let bytes: &[u8] = bytemuck::cast_slice(&joints[..4]);
-        // SAFETY: `bytes` holds the 4 joints (4 bytes for u8, 8 for u16), exactly what
-        // each unaligned load reads; `out` has room for 4 u32; SSE2 is baseline x86_64.
-        unsafe {
-            let z = _mm_setzero_si128();
-            let idx = if core::mem::size_of::<J>() == 1 {
-                let b = _mm_cvtsi32_si128(bytes.as_ptr().cast::<i32>().read_unaligned());
-                _mm_unpacklo_epi16(_mm_unpacklo_epi8(b, z), z)
-            } else {
-                _mm_unpacklo_epi16(_mm_loadl_epi64(bytes.as_ptr().cast()), z)
-            };
-            // Indices and `last` are below 2^16, so the signed compare orders them.
-            let lim = _mm_set1_epi32(last as i32);
-            let over = _mm_cmpgt_epi32(idx, lim);
-            let c = _mm_or_si128(_mm_and_si128(over, lim), _mm_andnot_si128(over, idx));
-            // c · 48 = c · 32 + c · 16 (SSE2 has no 32-bit multiply-low).
-            let o = _mm_add_epi32(_mm_slli_epi32::<5>(c), _mm_slli_epi32::<4>(c));
-            _mm_storeu_si128(out.as_mut_ptr().cast(), o);
         }
     }
     #[inline(always)]
