@@ -15,8 +15,8 @@ use crate::error::{Error, Stream};
 use crate::kernel::Job;
 use crate::palette::JointMatrix;
 use crate::streams::{
-    Influences, JointIndex, MAX_INFLUENCES, Vec3Planes, Vec3PlanesMut, Vec4Planes, Vec4PlanesMut,
-    Weight,
+    Influences, JointIndex, MAX_INFLUENCES, Unorm8, Unorm16, Vec3Planes, Vec3PlanesMut, Vec4Planes,
+    Vec4PlanesMut, Weight,
 };
 
 /// The vertex streams to skin. Positions are always read; normals and tangents only
@@ -384,9 +384,55 @@ fn detect() -> Backend {
     detect_uncached()
 }
 
+/// Runs a backend on a job of any joint and weight type by handing it to the one
+/// non-generic instance for its concrete types ([`run_concrete`]).
+///
+/// The public entry points are generic, so without this every crate that calls them
+/// would compile its own copy of every backend's kernels (8 slot counts × 4 stream sets
+/// per backend and type pair). Funnelled through six concrete functions, the kernels
+/// are compiled once, in this crate, and callers only instantiate this small match.
+fn run<J: JointIndex, W: Weight>(b: Backend, job: &mut Job<'_, J, W>) {
+    macro_rules! concrete {
+        ($($j:ty, $w:ty => $f:ident;)*) => {$(
+            if let Some(mut job) = job.retype::<$j, $w>() {
+                return $f(b, &mut job);
+            }
+        )*};
+    }
+    concrete! {
+        u8, f32 => run_u8_f32;
+        u8, Unorm8 => run_u8_unorm8;
+        u8, Unorm16 => run_u8_unorm16;
+        u16, f32 => run_u16_f32;
+        u16, Unorm8 => run_u16_unorm8;
+        u16, Unorm16 => run_u16_unorm16;
+    }
+    // Not reached: `JointIndex` and `Weight` are sealed, and the six pairs above are all
+    // there are. (Falling back to `run_concrete` here would instantiate the kernels in
+    // the caller's crate again, which is what this function exists to avoid.)
+    debug_assert!(false, "a joint or weight type outside the sealed set");
+}
+
+macro_rules! concrete_fns {
+    ($($f:ident: $j:ty, $w:ty;)*) => {$(
+        #[inline(never)]
+        fn $f(b: Backend, job: &mut Job<'_, $j, $w>) {
+            run_concrete(b, job);
+        }
+    )*};
+}
+concrete_fns! {
+    run_u8_f32: u8, f32;
+    run_u8_unorm8: u8, Unorm8;
+    run_u8_unorm16: u8, Unorm16;
+    run_u16_f32: u16, f32;
+    run_u16_unorm8: u16, Unorm8;
+    run_u16_unorm16: u16, Unorm16;
+}
+
 /// Runs a backend. The caller checked [`is_available`]; a backend that turns out to be
 /// missing falls back to scalar, which computes the same bits.
-fn run<J: JointIndex, W: Weight>(b: Backend, job: &mut Job<'_, J, W>) {
+fn run_concrete<J: JointIndex, W: Weight>(b: Backend, job: &mut Job<'_, J, W>) {
     match b {
         #[cfg(target_arch = "x86_64")]
         Backend::Sse2 => {

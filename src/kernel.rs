@@ -67,6 +67,45 @@ pub(crate) struct Job<'a, J, W> {
     pub out_tan: Option<[&'a mut [f32]; 4]>,
 }
 
+impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
+    /// The same job seen with joint type `J2` and weight type `W2`, if those are the
+    /// types it has (`None` otherwise). Lets the generic entry points hand a job to a
+    /// non-generic function for its concrete types.
+    pub(crate) fn retype<J2: JointIndex, W2: Weight>(&mut self) -> Option<Job<'_, J2, W2>> {
+        use core::any::TypeId;
+        if TypeId::of::<J>() != TypeId::of::<J2>() || TypeId::of::<W>() != TypeId::of::<W2>() {
+            return None;
+        }
+        // Same types, so each cast is the identity and cannot fail.
+        let mut joints: [&[J2]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
+        let mut weights: [&[W2]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
+        for (d, s) in joints.iter_mut().zip(self.joints) {
+            *d = bytemuck::try_cast_slice(s).ok()?;
+        }
+        for (d, s) in weights.iter_mut().zip(self.weights) {
+            *d = bytemuck::try_cast_slice(s).ok()?;
+        }
+        let [a, b, c] = &mut self.out_pos;
+        Some(Job {
+            palette: self.palette,
+            joints,
+            weights,
+            slots: self.slots,
+            len: self.len,
+            renormalize: self.renormalize,
+            pos: self.pos,
+            nrm: self.nrm,
+            tan: self.tan,
+            out_pos: [a, b, c],
+            out_nrm: self.out_nrm.as_mut().map(|[a, b, c]| [&mut **a, &mut **b, &mut **c]),
+            out_tan: self
+                .out_tan
+                .as_mut()
+                .map(|[a, b, c, d]| [&mut **a, &mut **b, &mut **c, &mut **d]),
+        })
+    }
+}
+
 /// A backend's monomorphised entry point: `call::<…, K, N, T>` runs the kernel for K
 /// slots with normals (N) and tangents (T) fixed at compile time. Renormalisation is one
 /// predicted branch per block, not a type parameter: it halves the instances compiled.
