@@ -393,41 +393,30 @@ fn detect() -> Backend {
 /// are compiled once, in this crate, and callers only instantiate this small match.
 fn run<J: JointIndex, W: Weight>(b: Backend, job: &mut Job<'_, J, W>) {
     macro_rules! concrete {
-        ($($j:ty, $w:ty => $f:ident;)*) => {$(
-            if let Some(mut job) = job.retype::<$j, $w>() {
-                return $f(b, &mut job);
+        ($($j:ty, $w:ty;)*) => {$({
+            // An item inside a generic function is not generic itself: it is compiled
+            // once, here, whoever instantiates `run`.
+            #[inline(never)]
+            fn concrete(b: Backend, job: &mut Job<'_, $j, $w>) {
+                run_concrete(b, job);
             }
-        )*};
+            if let Some(mut job) = job.retype::<$j, $w>() {
+                return concrete(b, &mut job);
+            }
+        })*};
     }
     concrete! {
-        u8, f32 => run_u8_f32;
-        u8, Unorm8 => run_u8_unorm8;
-        u8, Unorm16 => run_u8_unorm16;
-        u16, f32 => run_u16_f32;
-        u16, Unorm8 => run_u16_unorm8;
-        u16, Unorm16 => run_u16_unorm16;
+        u8, f32;
+        u8, Unorm8;
+        u8, Unorm16;
+        u16, f32;
+        u16, Unorm8;
+        u16, Unorm16;
     }
     // Not reached: `JointIndex` and `Weight` are sealed, and the six pairs above are all
     // there are. (Falling back to `run_concrete` here would instantiate the kernels in
     // the caller's crate again, which is what this function exists to avoid.)
     debug_assert!(false, "a joint or weight type outside the sealed set");
-}
-
-macro_rules! concrete_fns {
-    ($($f:ident: $j:ty, $w:ty;)*) => {$(
-        #[inline(never)]
-        fn $f(b: Backend, job: &mut Job<'_, $j, $w>) {
-            run_concrete(b, job);
-        }
-    )*};
-}
-concrete_fns! {
-    run_u8_f32: u8, f32;
-    run_u8_unorm8: u8, Unorm8;
-    run_u8_unorm16: u8, Unorm16;
-    run_u16_f32: u16, f32;
-    run_u16_unorm8: u16, Unorm8;
-    run_u16_unorm16: u16, Unorm16;
 }
 
 /// Runs a backend. The caller checked [`is_available`]; a backend that turns out to be

@@ -286,9 +286,8 @@ fn block<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const
     io: &mut Io<'_, '_>,
     renormalize: bool,
 ) {
-    // Compact the block's slot planes into stack arrays first (vectorisable copies,
-    // O(K) per block): the per-vertex blend below then addresses them at constant
-    // offsets instead of keeping 2·K slice pointers and lengths live.
+    // The block's joints, range-checked once per slot (see `Gather`), and its weights
+    // as `f32` in a stack array (one vectorisable conversion per slot).
     let l = S::LANES;
     let Some(g) = Gather::<S, J, K>::new(palette, joints) else { return };
     let mut wb = [S::Wts::default(); K];

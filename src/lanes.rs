@@ -18,6 +18,9 @@
 //! - Arithmetic is IEEE-754 binary32, round to nearest even, one rounding per
 //!   operation: `add`, `mul`, `div`, `sqrt` exactly as the scalar operators and
 //!   `f32::sqrt`, never fused, never approximated (no `rcpps`/`rsqrtps`).
+//! - A backend whose `gather` loads from the palette without a bounds check sets
+//!   `UNCHECKED_GATHER` and loads only at [`Gather::offset`], which [`Gather::new`] has
+//!   range-checked for it (and which does not compile for a backend without the flag).
 //! - `transpose` calls `f(i)` once for every `i` in `0..LANES` and returns the
 //!   twelve matrix elements as lanes: element `e = 4·row + col` of vertex `i` in lane
 //!   `i` of result `e`. Shuffles move bits and change none.
