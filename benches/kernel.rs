@@ -2,7 +2,9 @@
 //!
 //! - `skin/{p,pn,pnt}/k{1,2,4,8}`: every backend this machine runs, `naive_glam` (the
 //!   per-vertex glam loop) and `bandwidth` (the same bytes copied, no arithmetic), at
-//!   1k, 10k, 100k and 1M vertices; u16 joints, f32 weights.
+//!   1k, 10k, 100k and 1M vertices; u16 joints, f32 weights. Built through
+//!   `benches/ozz-rs.sh` (nightly, `--cfg skinning_ozz_rs`), also `ozz_rs`
+//!   (ozz-animation-rs's `SkinningJob`) in the P and P+N groups.
 //! - `skin_q/pn/k{1,2,4,8}`: the quantised case, u8 joints and normalised u16 weights.
 //! - `palette/{64,256}`: C_i = C_parent·L_i and K_i = C_i·B_i⁻¹, the crate's
 //!   `Skeleton::compute_palette` against a naive glam `Mat4` loop.
@@ -13,6 +15,7 @@
 //! ```text
 //! cargo bench --bench kernel                              # everything, a few minutes
 //! cargo bench --bench kernel -- --quick 'skin/pn/k4/.*/10000$'   # smoke subset (CI)
+//! benches/ozz-rs.sh bench --bench kernel -- 'skin/pn?/.*/ozz_rs'  # ozz_rs (nightly)
 //! ```
 
 use std::hint::black_box;
@@ -59,13 +62,15 @@ fn group<J: JointIndex, W: Weight>(
 fn skin(c: &mut Criterion) {
     let engines = Engine::all();
     for streams in Streams::ALL {
+        let engines: Vec<Engine> =
+            engines.iter().copied().filter(|e| e.supports(streams)).collect();
         for k in SLOTS {
             let name = format!("skin/{}/k{k}", streams.name());
             group(c, &name, streams, &engines, |n| common::scene(n, k, BONES));
         }
     }
-    // The quantised case has no glam twin (glam users convert to f32 first).
-    let engines: Vec<Engine> = engines.into_iter().filter(|&e| e != Engine::NaiveGlam).collect();
+    // The quantised case has no glam or ozz twin (their users convert to f32 first).
+    let engines: Vec<Engine> = engines.into_iter().filter(|&e| e.takes_quantised()).collect();
     for k in SLOTS {
         let name = format!("skin_q/pn/k{k}");
         group(c, &name, Streams::Pn, &engines, |n| common::scene_quantised(n, k, BONES));

@@ -3,11 +3,15 @@
 //! interleaved round by round so machine noise hits them alike, then a markdown table
 //! (median, min–max, ratio to `naive_glam`, fraction of `bandwidth`), the issue's goals
 //! checked against those numbers, and a plot of M vertices/s against vertex count.
+//! Built through `benches/ozz-rs.sh` (nightly, `--cfg skinning_ozz_rs`) it also runs
+//! `ozz_rs` (ozz-animation-rs) and adds a `× ozz_rs` column; the C++ ozz comparison is
+//! `benches/ozz-cpp`.
 //!
 //! ```text
 //! cargo run --release --example bench_report                 # ~2 minutes
 //! cargo run --release --example bench_report -- --quick      # seconds (smoke run)
 //! cargo run --release --example bench_report -- --rounds 31 --out target/report
+//! benches/ozz-rs.sh run --release --example bench_report     # with ozz_rs (nightly)
 //! ```
 //! Writes `<out>/bench_report.md` and, natively, `<out>/bench_report.svg` (default
 //! `<out>` is `target/bench_report`). On wasm32 (e.g. wasm32-wasip1 under Node) it
@@ -121,13 +125,25 @@ fn measure<J: JointIndex, W: Weight>(
 }
 
 fn run_config(c: Config, engines: &[Engine], rounds: usize) -> Results {
+    let engines: Vec<Engine> = engines.iter().copied().filter(|e| e.supports(c.streams)).collect();
+    let engines = &engines[..];
     if c.quantised {
         let engines: Vec<Engine> =
-            engines.iter().copied().filter(|&e| e != Engine::NaiveGlam).collect();
+            engines.iter().copied().filter(|e| e.takes_quantised()).collect();
         measure(c, &common::scene_quantised(c.n, c.slots, 64), &engines, rounds)
     } else {
         measure(c, &common::scene(c.n, c.slots, 64), engines, rounds)
     }
+}
+
+/// ozz_rs when this build has it.
+#[cfg(skinning_ozz_rs)]
+fn ozz_rs() -> Option<Engine> {
+    Some(Engine::OzzRs)
+}
+#[cfg(not(skinning_ozz_rs))]
+fn ozz_rs() -> Option<Engine> {
+    None
 }
 
 fn thousands(n: usize) -> String {
@@ -140,23 +156,32 @@ fn thousands(n: usize) -> String {
 
 fn table(results: &[Results]) -> String {
     let mut s = String::new();
-    s.push_str(
-        "| configuration | engine | median M verts/s | min–max | × naive_glam | % of bandwidth |\n",
+    let ozz = ozz_rs();
+    let (ozz_head, ozz_rule) = if ozz.is_some() { (" × ozz_rs |", "---:|") } else { ("", "") };
+    let _ = writeln!(
+        s,
+        "| configuration | engine | median M verts/s | min–max | × naive_glam |{ozz_head} % of bandwidth |"
     );
-    s.push_str("|---|---|---:|---:|---:|---:|\n");
+    let _ = writeln!(s, "|---|---|---:|---:|---:|{ozz_rule}---:|");
     for r in results {
         let glam = r.median(Engine::NaiveGlam);
         let bw = r.median(Engine::Bandwidth);
+        let oz = ozz.and_then(|e| r.median(e));
         for ser in &r.series {
             let (med, lo, hi) = ser.rates(r.config.n);
             let x = glam.map_or("–".into(), |g| format!("{:.2}", med / g));
+            let xo = match (ozz, oz) {
+                (None, _) => String::new(),
+                (Some(_), None) => " – |".into(),
+                (Some(_), Some(o)) => format!(" {:.2} |", med / o),
+            };
             let pct = match (ser.engine, bw) {
                 (Engine::Bandwidth, _) | (_, None) => "–".into(),
                 (_, Some(b)) => format!("{:.0} %", 100.0 * med / b),
             };
             let _ = writeln!(
                 s,
-                "| {} | {} | {med:.1} | {lo:.1}–{hi:.1} | {x} | {pct} |",
+                "| {} | {} | {med:.1} | {lo:.1}–{hi:.1} | {x} |{xo} {pct} |",
                 r.config.label(),
                 ser.engine.name()
             );
@@ -165,8 +190,8 @@ fn table(results: &[Results]) -> String {
     s
 }
 
-/// The goals of issue 4, evaluated on this run's numbers (ozz figures: this machine,
-/// measured by the issue's author).
+/// The goals of issue 4, evaluated on this run's numbers (the ozz ones against ozz_rs in
+/// the same run, when it is built in; the C++ ozz is `benches/ozz-cpp`'s table).
 fn goals(results: &[Results]) -> String {
     let find = |n, slots, streams, quantised| {
         results.iter().find(|r| {
@@ -209,24 +234,25 @@ fn goals(results: &[Results]) -> String {
             bq > bf,
         );
     }
-    let ozz = [
-        (10_000, 4, Streams::Pn, 250.0),
-        (100_000, 4, Streams::Pn, 235.0),
-        (1_000_000, 4, Streams::Pn, 140.0),
-        (10_000, 1, Streams::P, 900.0),
-        (10_000, 8, Streams::Pn, 145.0),
-    ];
-    for (n, slots, streams, figure) in ozz {
-        if let Some((e, best)) = find(n, slots, streams, false).and_then(Results::best_backend) {
-            row(
-                format!(
-                    "{}, K={slots}, {}: faster than ozz (≈ {figure:.0})",
-                    thousands(n),
-                    streams.label()
-                ),
-                format!("{} {best:.0} M/s", e.name()),
-                best > figure,
-            );
+    // Against ozz-animation-rs measured in this run (the C++ ozz: benches/ozz-cpp).
+    if let Some(ozz) = ozz_rs() {
+        let cells = [
+            (10_000, 4, Streams::Pn),
+            (100_000, 4, Streams::Pn),
+            (1_000_000, 4, Streams::Pn),
+            (10_000, 1, Streams::P),
+            (10_000, 8, Streams::Pn),
+        ];
+        for (n, slots, streams) in cells {
+            if let Some(r) = find(n, slots, streams, false)
+                && let (Some((e, best)), Some(o)) = (r.best_backend(), r.median(ozz))
+            {
+                row(
+                    format!("{}, K={slots}, {}: faster than ozz_rs", thousands(n), streams.label()),
+                    format!("{} {best:.0} M/s = {:.2}× ozz_rs ({o:.0})", e.name(), best / o),
+                    best > o,
+                );
+            }
         }
     }
     s

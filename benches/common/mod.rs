@@ -6,6 +6,11 @@
 //! rad about a random axis, translation up to 10), random positions in the unit cube,
 //! unit normals and tangents, and per vertex `slots` distinct-looking random joints
 //! with random weights normalised to sum to one.
+//!
+//! ozz-animation (the C++ library, `benches/ozz-cpp`) and its Rust port ozz-animation-rs
+//! (engine `ozz_rs`, built only with `--cfg skinning_ozz_rs`: see `benches/ozz-rs.sh`)
+//! get the same scene in their own layout: AoS float3 vertices, per vertex K joint
+//! indices and the first K − 1 weights (they restore the last as 1 − Σ), `Mat4` palette.
 #![allow(dead_code)] // each bench uses a different part
 
 use glam::{Affine3A, Mat4, Quat, Vec3, Vec4};
@@ -83,6 +88,21 @@ pub struct Scene<J, W> {
     pub aos_tan: Vec<Vec4>,
     pub jw: Vec<(u16, f32)>,
     pub mats: Vec<Mat4>,
+    /// ozz's influences: K joints per vertex, then (separately) the first K − 1 weights
+    /// per vertex (empty for K = 1), the same values as `jw`.
+    pub ozz_joints: Vec<u16>,
+    pub ozz_weights: Vec<f32>,
+    /// The same palette and vertices as ozz-animation-rs's glam types.
+    #[cfg(skinning_ozz_rs)]
+    pub ozz_rs: OzzRsScene,
+}
+
+/// ozz-animation-rs's inputs (its glam is 0.30, not the crate's).
+#[cfg(skinning_ozz_rs)]
+pub struct OzzRsScene {
+    pub mats: Vec<glam_ozz::Mat4>,
+    pub pos: Vec<glam_ozz::Vec3>,
+    pub nrm: Vec<glam_ozz::Vec3>,
 }
 
 /// The common case: u16 joints, f32 weights.
@@ -142,8 +162,17 @@ fn build<J: JointIndex, W: Weight>(
             let (j, w) = view.get(v, k).expect("in range");
             (j.index() as u16, w.to_f32())
         })
-        .collect();
-    let mats = palette.iter().map(|&m| Mat4::from(m)).collect();
+        .collect::<Vec<_>>();
+    let mats: Vec<Mat4> = palette.iter().map(|&m| Mat4::from(m)).collect();
+    let ozz_joints = jw.iter().map(|&(j, _)| j).collect();
+    let ozz_weights =
+        jw.chunks_exact(slots).flat_map(|v| v[..slots - 1].iter().map(|&(_, w)| w)).collect();
+    #[cfg(skinning_ozz_rs)]
+    let ozz_rs = OzzRsScene {
+        mats: mats.iter().map(|m| glam_ozz::Mat4::from_cols_array(&m.to_cols_array())).collect(),
+        pos: aos_pos.iter().map(|p| glam_ozz::Vec3::from_array(p.to_array())).collect(),
+        nrm: aos_nrm.iter().map(|p| glam_ozz::Vec3::from_array(p.to_array())).collect(),
+    };
     Scene {
         n,
         slots,
@@ -159,6 +188,10 @@ fn build<J: JointIndex, W: Weight>(
         aos_tan,
         jw,
         mats,
+        ozz_joints,
+        ozz_weights,
+        #[cfg(skinning_ozz_rs)]
+        ozz_rs,
     }
 }
 
@@ -170,6 +203,10 @@ pub struct Outputs {
     pub aos_pos: Vec<Vec3>,
     pub aos_nrm: Vec<Vec3>,
     pub aos_tan: Vec<Vec4>,
+    #[cfg(skinning_ozz_rs)]
+    pub ozz_rs_pos: Vec<glam_ozz::Vec3>,
+    #[cfg(skinning_ozz_rs)]
+    pub ozz_rs_nrm: Vec<glam_ozz::Vec3>,
 }
 
 impl Outputs {
@@ -181,6 +218,10 @@ impl Outputs {
             aos_pos: vec![Vec3::ZERO; n],
             aos_nrm: vec![Vec3::ZERO; n],
             aos_tan: vec![Vec4::ZERO; n],
+            #[cfg(skinning_ozz_rs)]
+            ozz_rs_pos: vec![glam_ozz::Vec3::ZERO; n],
+            #[cfg(skinning_ozz_rs)]
+            ozz_rs_nrm: vec![glam_ozz::Vec3::ZERO; n],
         }
     }
 }
@@ -194,6 +235,10 @@ pub enum Engine {
     NaiveGlam,
     /// The memory-traffic bound: the same bytes read and written, no arithmetic.
     Bandwidth,
+    /// ozz-animation-rs's `SkinningJob` (positions and normals only: its tangents are
+    /// three floats, the crate's four).
+    #[cfg(skinning_ozz_rs)]
+    OzzRs,
 }
 
 impl Engine {
@@ -202,14 +247,39 @@ impl Engine {
             Engine::Crate(b) => b.name(),
             Engine::NaiveGlam => "naive_glam",
             Engine::Bandwidth => "bandwidth",
+            #[cfg(skinning_ozz_rs)]
+            Engine::OzzRs => "ozz_rs",
         }
     }
 
-    /// Every backend this machine runs, then the two baselines.
+    /// Whether the engine runs the quantised scenes (u8 joints, u16n weights): the
+    /// crate's backends and `bandwidth`; the f32-only baselines do not.
+    pub fn takes_quantised(self) -> bool {
+        matches!(self, Engine::Crate(_) | Engine::Bandwidth)
+    }
+
+    /// Whether the engine runs `streams` (ozz_rs: not tangents).
+    pub fn supports(self, streams: Streams) -> bool {
+        match self {
+            #[cfg(skinning_ozz_rs)]
+            Engine::OzzRs => !streams.tangents(),
+            _ => {
+                let _ = streams;
+                true
+            }
+        }
+    }
+
+    /// Every backend this machine runs, then the baselines (`ozz_rs` when built in).
     pub fn all() -> Vec<Engine> {
         Backend::available()
             .map(Engine::Crate)
-            .chain([Engine::NaiveGlam, Engine::Bandwidth])
+            .chain([
+                Engine::NaiveGlam,
+                #[cfg(skinning_ozz_rs)]
+                Engine::OzzRs,
+                Engine::Bandwidth,
+            ])
             .collect()
     }
 }
@@ -221,7 +291,31 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
             Engine::Crate(b) => self.skin(b, streams, out),
             Engine::NaiveGlam => self.naive_glam(streams, out),
             Engine::Bandwidth => self.bandwidth(streams, out),
+            #[cfg(skinning_ozz_rs)]
+            Engine::OzzRs => self.ozz_rs(streams, out),
         }
+    }
+
+    /// ozz-animation-rs's `SkinningJob` over the same scene in its layout (AoS `Vec3`,
+    /// K joints and K − 1 weights per vertex). The job borrows the output, so it is set
+    /// up per call, as a caller would.
+    #[cfg(skinning_ozz_rs)]
+    pub fn ozz_rs(&self, streams: Streams, out: &mut Outputs) {
+        assert!(!streams.tangents(), "ozz_rs skins positions and normals only");
+        let o = &self.ozz_rs;
+        let mut job = ozz_animation_rs::SkinningJobRef::default();
+        job.set_vertex_count(self.n);
+        job.set_influences_count(self.slots);
+        job.set_joint_matrices(&o.mats);
+        job.set_joint_indices(&self.ozz_joints);
+        job.set_joint_weights(&self.ozz_weights);
+        job.set_in_positions(&o.pos);
+        job.set_out_positions(&mut out.ozz_rs_pos);
+        if streams.normals() {
+            job.set_in_normals(&o.nrm);
+            job.set_out_normals(&mut out.ozz_rs_nrm);
+        }
+        job.run().expect("ozz_rs job is valid");
     }
 
     /// This crate's kernel on backend `b`.
@@ -314,6 +408,12 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
             Engine::Bandwidth => {
                 assert!(bits_eq3(&got.pos, &self.pos), "{name} did not copy the positions");
             }
+            #[cfg(skinning_ozz_rs)]
+            Engine::OzzRs => {
+                let aos = |v: &[glam_ozz::Vec3]| v.iter().map(|p| p.to_array()).collect::<Vec<_>>();
+                let nrm = streams.normals().then(|| aos(&got.ozz_rs_nrm));
+                check_aos(name, &aos(&got.ozz_rs_pos), nrm.as_deref(), &want);
+            }
         }
     }
 
@@ -326,6 +426,35 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
         };
         let infl = std::mem::size_of::<J>() + std::mem::size_of::<W>();
         self.n * (2 * 4 * planes + self.slots * infl)
+    }
+}
+
+/// Relative tolerance for engines outside the crate with another operation order
+/// (ozz's): |got − want| ≤ `OZZ_REL` · max(|want|, 1) per component, i.e. 1e-5 relative
+/// with an absolute floor of 1e-5 below magnitude 1. Positions reach |12| and sum K terms
+/// of that size, so components near zero carry absolute rounding error of a few 1e-7
+/// (and ozz restores the last weight as 1 − Σ others): relative error alone would fail
+/// there for no fault.
+pub const OZZ_REL: f32 = 1e-5;
+
+/// Checks AoS float3 outputs against `want` (the scalar backend's output) to
+/// [`OZZ_REL`], panicking with the first offending vertex.
+pub fn check_aos(name: &str, pos: &[[f32; 3]], nrm: Option<&[[f32; 3]]>, want: &Outputs) {
+    let close = |g: f32, w: f32| (g - w).abs() <= OZZ_REL * w.abs().max(1.0);
+    let planes = |b: &Vec3Buffer, v: usize| [b.x[v], b.y[v], b.z[v]];
+    let mut streams = vec![("position", pos, &want.pos)];
+    if let Some(n) = nrm {
+        streams.push(("normal", n, &want.nrm));
+    }
+    for (what, got, want) in streams {
+        assert_eq!(got.len(), want.x.len(), "{name}: {what} count");
+        for (v, g) in got.iter().enumerate() {
+            let w = planes(want, v);
+            assert!(
+                g.iter().zip(&w).all(|(&g, &w)| close(g, w)),
+                "{name}: {what} {v} is {g:?}, scalar says {w:?} (tolerance {OZZ_REL} relative)"
+            );
+        }
     }
 }
 
