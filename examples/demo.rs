@@ -226,7 +226,7 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     let build_time = started.elapsed();
     let body = ArticulatedBody::new(&ch.parents, &ch.pivots)?;
     let influences = ch.influences.view();
-    let input = SkinInput::new(ch.positions.planes()?).with_normals(ch.normals.planes()?);
+    let input = SkinInput::new(ch.positions.planes()).with_normals(ch.normals.planes());
     let (vertices, joints) = (influences.len(), body.joint_count());
     let options = SkinOptions::default();
     let backend = args.backend.unwrap_or_else(Backend::detect);
@@ -240,7 +240,7 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     let mut skin_times = Vec::with_capacity(args.frames);
     let mut palette_times = Vec::with_capacity(args.frames);
     {
-        let mut output = SkinOutput::new(out_pos.planes_mut()?).with_normals(out_nrm.planes_mut()?);
+        let mut output = SkinOutput::new(out_pos.planes_mut()).with_normals(out_nrm.planes_mut());
         for frame in 0..args.frames {
             let root = walk::pose(&ch.rig, frame as f32 / FPS, &mut omega);
             let t0 = Instant::now();
@@ -256,7 +256,7 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
         }
     }
     let loop_time = started.elapsed() - build_time;
-    let (posed_pos, posed_nrm) = (out_pos.planes()?, out_nrm.planes()?);
+    let (posed_pos, posed_nrm) = (out_pos.planes(), out_nrm.planes());
     let sum = checksum(posed_pos, posed_nrm);
     let (stretch_lo, stretch_hi, finite) = edge_stretch(input.positions, posed_pos, &ch.triangles);
 
@@ -266,9 +266,9 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     let mut mismatches = Vec::new();
     for b in Backend::available() {
         let mut output =
-            SkinOutput::new(check_pos.planes_mut()?).with_normals(check_nrm.planes_mut()?);
+            SkinOutput::new(check_pos.planes_mut()).with_normals(check_nrm.planes_mut());
         b.skin(&palette, &influences, &input, &mut output, options)?;
-        if checksum(check_pos.planes()?, check_nrm.planes()?).hash != sum.hash {
+        if checksum(check_pos.planes(), check_nrm.planes()).hash != sum.hash {
             mismatches.push(b.name());
         }
     }
@@ -293,7 +293,7 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
         &[
             raster::Mesh {
                 positions: input.positions,
-                normals: ch.normals.planes()?,
+                normals: ch.normals.planes(),
                 albedo: &rest_colors,
                 triangles: &ch.triangles,
             },

@@ -37,6 +37,12 @@
 //!    NaN stays NaN).
 //! 6. **Tangent w** is copied bit for bit.
 //!
+//! NaN results are NaN on every backend, but which NaN (sign and payload) is not part of
+//! the contract: invalid operations give the target's default NaN (`0xffc00000` on x86,
+//! `0x7fc00000` on aarch64 and wasm), and which operand's payload propagates depends on
+//! operand order, which vectorised code does not preserve. With validated influences a
+//! NaN can only come from a non-finite palette entry.
+//!
 //! Tails: the last partial block is copied into a zeroed stack block, run through the
 //! same block body, and the valid lanes are copied back, so every vertex goes through
 //! the same arithmetic on every backend (no scalar tail loop with another order).

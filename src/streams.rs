@@ -304,148 +304,266 @@ fn check_len(stream: Stream, expected: usize, found: usize) -> Result<(), Error>
     if expected == found { Ok(()) } else { Err(Error::LengthMismatch { stream, expected, found }) }
 }
 
-/// Owned three-plane storage (`alloc` feature).
+/// Where the planes of one owned buffer start inside its single allocation.
+///
+/// Structure-of-arrays skinning reads and writes many planes at the same vertex index.
+/// When two of them start at the same address modulo 4 KiB (what separate large
+/// allocations get: the allocator hands them out page-aligned), a load from one can be
+/// held up behind a store to another that only looks like it overlaps (4 KiB aliasing;
+/// measured at 0.64–0.68× of the staggered speed on AMD Zen 3). So an owned buffer puts
+/// its planes `spacing` bytes apart modulo 4 KiB (`4096 / planes`, rounded down to a
+/// cache line), and successive large buffers shift the whole set by another 256 bytes,
+/// so the input and output buffers of one call do not line up with each other either.
+/// Small buffers (all planes within one 4 KiB page) are packed without padding.
 #[cfg(feature = "alloc")]
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Vec3Buffer {
-    /// The x plane.
-    pub x: Vec<f32>,
-    /// The y plane.
-    pub y: Vec<f32>,
-    /// The z plane.
-    pub z: Vec<f32>,
+fn plane_layout<const P: usize>(len: usize) -> (usize, [usize; P]) {
+    const PAGE: usize = 4096 / 4; // floats
+    const LINE: usize = 64 / 4;
+    let packed = len.div_ceil(LINE) * LINE;
+    if packed * P <= PAGE {
+        return (packed * P, core::array::from_fn(|p| p * packed));
+    }
+    // Plane stride ≡ spacing (mod 4 KiB), at most one page of padding per plane.
+    let spacing = PAGE / P / LINE * LINE;
+    let stride = packed + (spacing + PAGE - packed % PAGE) % PAGE;
+    let shift = 4 * LINE * (next_color() % 4);
+    (shift + stride * P, core::array::from_fn(|p| shift + p * stride))
+}
+
+/// A counter that gives successive large buffers different 4 KiB offsets.
+#[cfg(feature = "alloc")]
+fn next_color() -> usize {
+    #[cfg(target_has_atomic = "ptr")]
+    {
+        use core::sync::atomic::{AtomicUsize, Ordering};
+        static NEXT: AtomicUsize = AtomicUsize::new(0);
+        NEXT.fetch_add(1, Ordering::Relaxed)
+    }
+    #[cfg(not(target_has_atomic = "ptr"))]
+    {
+        0
+    }
+}
+
+/// `P` planes of `len` floats in one allocation, laid out by [`plane_layout`].
+#[cfg(feature = "alloc")]
+#[derive(Clone, Debug)]
+struct Planes<const P: usize> {
+    data: Vec<f32>,
+    len: usize,
+    starts: [usize; P],
+}
+
+#[cfg(feature = "alloc")]
+impl<const P: usize> Planes<P> {
+    fn zeroed(len: usize) -> Self {
+        let (total, starts) = plane_layout::<P>(len);
+        Self { data: alloc::vec![0.0; total], len, starts }
+    }
+
+    /// Planes filled from `len` items, component `p` of item `v` by `get(v, p)`.
+    fn from_fn(len: usize, get: impl Fn(usize, usize) -> f32) -> Self {
+        let mut this = Self::zeroed(len);
+        for (p, plane) in this.planes_mut().into_iter().enumerate() {
+            for (v, d) in plane.iter_mut().enumerate() {
+                *d = get(v, p);
+            }
+        }
+        this
+    }
+
+    fn plane(&self, p: usize) -> &[f32] {
+        &self.data[self.starts[p]..self.starts[p] + self.len]
+    }
+
+    fn planes(&self) -> [&[f32]; P] {
+        core::array::from_fn(|p| self.plane(p))
+    }
+
+    fn planes_mut(&mut self) -> [&mut [f32]; P] {
+        let len = self.len;
+        let mut rest: &mut [f32] = &mut self.data;
+        let mut consumed = 0;
+        let mut out: [&mut [f32]; P] = core::array::from_fn(|_| &mut [][..]);
+        for (o, &start) in out.iter_mut().zip(&self.starts) {
+            let (_, tail) = core::mem::take(&mut rest).split_at_mut(start - consumed);
+            let (plane, tail) = tail.split_at_mut(len);
+            *o = plane;
+            rest = tail;
+            consumed = start + len;
+        }
+        out
+    }
+}
+
+#[cfg(feature = "alloc")]
+impl<const P: usize> PartialEq for Planes<P> {
+    fn eq(&self, other: &Self) -> bool {
+        self.planes() == other.planes()
+    }
+}
+
+/// Owned three-plane storage (`alloc` feature): one allocation, planes staggered so
+/// they never share an offset modulo 4 KiB (see the crate's README, "Memory layout").
+#[cfg(feature = "alloc")]
+#[derive(Clone, Debug, PartialEq)]
+pub struct Vec3Buffer(Planes<3>);
+
+#[cfg(feature = "alloc")]
+impl Default for Vec3Buffer {
+    fn default() -> Self {
+        Self::zeroed(0)
+    }
 }
 
 #[cfg(feature = "alloc")]
 impl Vec3Buffer {
     /// `n` zero vectors.
     pub fn zeroed(n: usize) -> Self {
-        Self { x: alloc::vec![0.0; n], y: alloc::vec![0.0; n], z: alloc::vec![0.0; n] }
+        Self(Planes::zeroed(n))
     }
 
     /// Splits interleaved `[x, y, z]` triples into planes.
     pub fn from_interleaved(src: &[[f32; 3]]) -> Self {
-        Self {
-            x: src.iter().map(|v| v[0]).collect(),
-            y: src.iter().map(|v| v[1]).collect(),
-            z: src.iter().map(|v| v[2]).collect(),
-        }
+        Self(Planes::from_fn(src.len(), |v, p| src[v][p]))
     }
 
     /// Splits glam vectors into planes.
     pub fn from_vec3(src: &[Vec3]) -> Self {
-        Self {
-            x: src.iter().map(|v| v.x).collect(),
-            y: src.iter().map(|v| v.y).collect(),
-            z: src.iter().map(|v| v.z).collect(),
-        }
+        Self(Planes::from_fn(src.len(), |v, p| src[v][p]))
     }
 
-    /// Number of vertices (the x plane's length; the fields are public, and
-    /// [`Vec3Buffer::planes`] checks that the others agree).
+    /// Number of vertices.
     pub fn len(&self) -> usize {
-        self.x.len()
+        self.0.len
     }
 
     /// Whether there are no vertices.
     pub fn is_empty(&self) -> bool {
-        self.x.is_empty()
+        self.0.len == 0
     }
 
     /// A read view.
-    ///
-    /// # Errors
-    /// [`Error::PlaneMismatch`] if the public planes were resized apart.
-    pub fn planes(&self) -> Result<Vec3Planes<'_>, Error> {
-        Vec3Planes::new(&self.x, &self.y, &self.z)
+    pub fn planes(&self) -> Vec3Planes<'_> {
+        let [x, y, z] = self.0.planes();
+        Vec3Planes { x, y, z }
     }
 
     /// A write view.
-    ///
-    /// # Errors
-    /// [`Error::PlaneMismatch`] if the public planes were resized apart.
-    pub fn planes_mut(&mut self) -> Result<Vec3PlanesMut<'_>, Error> {
-        Vec3PlanesMut::new(&mut self.x, &mut self.y, &mut self.z)
+    pub fn planes_mut(&mut self) -> Vec3PlanesMut<'_> {
+        let [x, y, z] = self.0.planes_mut();
+        Vec3PlanesMut { x, y, z }
     }
 
-    /// Interleaves back into `[x, y, z]` triples (over the shortest plane).
+    /// The x plane.
+    pub fn x(&self) -> &[f32] {
+        self.0.plane(0)
+    }
+
+    /// The y plane.
+    pub fn y(&self) -> &[f32] {
+        self.0.plane(1)
+    }
+
+    /// The z plane.
+    pub fn z(&self) -> &[f32] {
+        self.0.plane(2)
+    }
+
+    /// Vertex `i`, if there is one.
+    pub fn get(&self, i: usize) -> Option<Vec3> {
+        self.planes().get(i)
+    }
+
+    /// Interleaves back into `[x, y, z]` triples.
     pub fn to_interleaved(&self) -> Vec<[f32; 3]> {
-        self.x.iter().zip(&self.y).zip(&self.z).map(|((&x, &y), &z)| [x, y, z]).collect()
+        let [x, y, z] = self.0.planes();
+        x.iter().zip(y).zip(z).map(|((&x, &y), &z)| [x, y, z]).collect()
     }
 
-    /// Interleaves back into glam vectors (over the shortest plane).
+    /// Interleaves back into glam vectors.
     pub fn to_vec3(&self) -> Vec<Vec3> {
-        self.x.iter().zip(&self.y).zip(&self.z).map(|((&x, &y), &z)| Vec3::new(x, y, z)).collect()
+        let [x, y, z] = self.0.planes();
+        x.iter().zip(y).zip(z).map(|((&x, &y), &z)| Vec3::new(x, y, z)).collect()
     }
 }
 
-/// Owned four-plane storage for tangents (`alloc` feature).
+/// Owned four-plane storage for tangents (`alloc` feature), laid out like
+/// [`Vec3Buffer`]: one allocation, planes staggered modulo 4 KiB.
 #[cfg(feature = "alloc")]
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Vec4Buffer {
-    /// The x plane.
-    pub x: Vec<f32>,
-    /// The y plane.
-    pub y: Vec<f32>,
-    /// The z plane.
-    pub z: Vec<f32>,
-    /// The w plane (tangent handedness, carried through skinning unchanged).
-    pub w: Vec<f32>,
+#[derive(Clone, Debug, PartialEq)]
+pub struct Vec4Buffer(Planes<4>);
+
+#[cfg(feature = "alloc")]
+impl Default for Vec4Buffer {
+    fn default() -> Self {
+        Self::zeroed(0)
+    }
 }
 
 #[cfg(feature = "alloc")]
 impl Vec4Buffer {
     /// `n` zero vectors.
     pub fn zeroed(n: usize) -> Self {
-        Self {
-            x: alloc::vec![0.0; n],
-            y: alloc::vec![0.0; n],
-            z: alloc::vec![0.0; n],
-            w: alloc::vec![0.0; n],
-        }
+        Self(Planes::zeroed(n))
     }
 
     /// Splits interleaved `[x, y, z, w]` quadruples into planes.
     pub fn from_interleaved(src: &[[f32; 4]]) -> Self {
-        Self {
-            x: src.iter().map(|v| v[0]).collect(),
-            y: src.iter().map(|v| v[1]).collect(),
-            z: src.iter().map(|v| v[2]).collect(),
-            w: src.iter().map(|v| v[3]).collect(),
-        }
+        Self(Planes::from_fn(src.len(), |v, p| src[v][p]))
     }
 
-    /// Number of vertices (the w plane's length).
+    /// Splits glam vectors into planes.
+    pub fn from_vec4(src: &[Vec4]) -> Self {
+        Self(Planes::from_fn(src.len(), |v, p| src[v][p]))
+    }
+
+    /// Number of vertices.
     pub fn len(&self) -> usize {
-        self.w.len()
+        self.0.len
     }
 
     /// Whether there are no vertices.
     pub fn is_empty(&self) -> bool {
-        self.w.is_empty()
+        self.0.len == 0
     }
 
     /// A read view.
-    ///
-    /// # Errors
-    /// [`Error::PlaneMismatch`] if the public planes were resized apart.
-    pub fn planes(&self) -> Result<Vec4Planes<'_>, Error> {
-        Vec4Planes::new(&self.x, &self.y, &self.z, &self.w)
+    pub fn planes(&self) -> Vec4Planes<'_> {
+        let [x, y, z, w] = self.0.planes();
+        Vec4Planes { xyz: Vec3Planes { x, y, z }, w }
     }
 
     /// A write view.
-    ///
-    /// # Errors
-    /// [`Error::PlaneMismatch`] if the public planes were resized apart.
-    pub fn planes_mut(&mut self) -> Result<Vec4PlanesMut<'_>, Error> {
-        Vec4PlanesMut::new(&mut self.x, &mut self.y, &mut self.z, &mut self.w)
+    pub fn planes_mut(&mut self) -> Vec4PlanesMut<'_> {
+        let [x, y, z, w] = self.0.planes_mut();
+        Vec4PlanesMut { xyz: Vec3PlanesMut { x, y, z }, w }
     }
 
-    /// Interleaves back into `[x, y, z, w]` (over the shortest plane).
+    /// The x plane.
+    pub fn x(&self) -> &[f32] {
+        self.0.plane(0)
+    }
+
+    /// The y plane.
+    pub fn y(&self) -> &[f32] {
+        self.0.plane(1)
+    }
+
+    /// The z plane.
+    pub fn z(&self) -> &[f32] {
+        self.0.plane(2)
+    }
+
+    /// The w plane (tangent handedness, carried through skinning unchanged).
+    pub fn w(&self) -> &[f32] {
+        self.0.plane(3)
+    }
+
+    /// Interleaves back into `[x, y, z, w]`.
     pub fn to_interleaved(&self) -> Vec<[f32; 4]> {
-        (0..self.x.len().min(self.y.len()).min(self.z.len()).min(self.w.len()))
-            .map(|i| [self.x[i], self.y[i], self.z[i], self.w[i]])
-            .collect()
+        let [x, y, z, w] = self.0.planes();
+        (0..self.len()).map(|i| [x[i], y[i], z[i], w[i]]).collect()
     }
 }
 

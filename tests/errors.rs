@@ -403,16 +403,12 @@ fn planes_of_one_stream_differ_in_length() {
             assert!(out.iter().flatten().all(|f| f.to_bits() == SENTINEL_BITS));
         }
     }
-    // Owned buffers whose planes were resized apart report it the same way.
-    let mut b = Vec3Buffer::zeroed(N);
-    b.y.pop();
-    assert_eq!(b.planes().unwrap_err(), pm('y', N, N - 1));
-    assert_eq!(b.planes_mut().unwrap_err(), pm('y', N, N - 1));
-    let mut t = Vec4Buffer::zeroed(N);
-    t.w.push(SENTINEL);
-    assert_eq!(t.planes().unwrap_err(), pm('w', N, N + 1));
-    assert_eq!(t.planes_mut().unwrap_err(), pm('w', N, N + 1));
-    assert!(t.x.iter().all(|&f| f == 0.0) && t.w[N].to_bits() == SENTINEL_BITS);
+    // Owned buffers cannot hold planes of different lengths (one allocation, private
+    // planes), so their views are infallible and always agree on the length.
+    let b = Vec3Buffer::zeroed(N);
+    assert_eq!(b.planes().planes().map(<[f32]>::len), [N; 3]);
+    let t = Vec4Buffer::zeroed(N);
+    assert_eq!((t.planes().len(), t.w().len()), (N, N));
 }
 
 #[test]

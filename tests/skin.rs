@@ -82,12 +82,12 @@ impl Mesh {
     fn skin(&self, backend: Backend, renormalize: bool) -> (Vec3Buffer, Vec3Buffer, Vec4Buffer) {
         let (mut p, mut nn, mut t) =
             (Vec3Buffer::zeroed(self.n), Vec3Buffer::zeroed(self.n), Vec4Buffer::zeroed(self.n));
-        let input = SkinInput::new(self.pos.planes().unwrap())
-            .with_normals(self.nrm.planes().unwrap())
-            .with_tangents(self.tan.planes().unwrap());
-        let mut output = SkinOutput::new(p.planes_mut().unwrap())
-            .with_normals(nn.planes_mut().unwrap())
-            .with_tangents(t.planes_mut().unwrap());
+        let input = SkinInput::new(self.pos.planes())
+            .with_normals(self.nrm.planes())
+            .with_tangents(self.tan.planes());
+        let mut output = SkinOutput::new(p.planes_mut())
+            .with_normals(nn.planes_mut())
+            .with_tangents(t.planes_mut());
         backend
             .skin(
                 &self.palette,
@@ -117,9 +117,9 @@ fn matches_f64_reference() {
                 let (j, w) = m.influence(v, k);
                 acc += Mat4::from(m.palette[j]).as_dmat4() * f64::from(w);
             }
-            let x = m.pos.planes().unwrap().get(v).unwrap().as_dvec3().extend(1.0);
+            let x = m.pos.planes().get(v).unwrap().as_dvec3().extend(1.0);
             let want = acc * x;
-            let got = DVec4::new(p.x[v].into(), p.y[v].into(), p.z[v].into(), 1.0);
+            let got = DVec4::new(p.x()[v].into(), p.y()[v].into(), p.z()[v].into(), 1.0);
             // Relative to the magnitude of the terms summed, the f32 pipeline's error
             // stays within a few units of f32 epsilon per operation.
             let scale: f64 =
@@ -141,12 +141,18 @@ fn matches_naive_glam_loop() {
             let (j, w) = m.influence(v, k);
             acc += Mat4::from(m.palette[j]) * w;
         }
-        let x = acc.transform_point3(m.pos.planes().unwrap().get(v).unwrap());
-        let n = acc.transform_vector3(m.nrm.planes().unwrap().get(v).unwrap());
+        let x = acc.transform_point3(m.pos.planes().get(v).unwrap());
+        let n = acc.transform_vector3(m.nrm.planes().get(v).unwrap());
         let tol = 1e-5 * (1.0 + x.abs().max_element());
-        assert!((x - Vec3::new(p.x[v], p.y[v], p.z[v])).abs().max_element() < tol, "vertex {v}");
+        assert!(
+            (x - Vec3::new(p.x()[v], p.y()[v], p.z()[v])).abs().max_element() < tol,
+            "vertex {v}"
+        );
         let tol = 1e-5 * (1.0 + n.abs().max_element());
-        assert!((n - Vec3::new(nn.x[v], nn.y[v], nn.z[v])).abs().max_element() < tol, "vertex {v}");
+        assert!(
+            (n - Vec3::new(nn.x()[v], nn.y()[v], nn.z()[v])).abs().max_element() < tol,
+            "vertex {v}"
+        );
     }
 }
 
@@ -160,10 +166,10 @@ fn rigid_vertices_are_exactly_k_times_x() {
         for v in 0..m1.n {
             let (j, _) = m1.influence(v, 0);
             let k = m1.palette[j];
-            let x = k.transform_point(m1.pos.planes().unwrap().get(v).unwrap().into());
-            assert_eq!([p.x[v], p.y[v], p.z[v]], x.to_array(), "{b}, vertex {v}");
-            let d = k.transform_vector(m1.nrm.planes().unwrap().get(v).unwrap().into());
-            assert_eq!([n.x[v], n.y[v], n.z[v]], d.to_array(), "{b}, vertex {v}");
+            let x = k.transform_point(m1.pos.planes().get(v).unwrap().into());
+            assert_eq!([p.x()[v], p.y()[v], p.z()[v]], x.to_array(), "{b}, vertex {v}");
+            let d = k.transform_vector(m1.nrm.planes().get(v).unwrap().into());
+            assert_eq!([n.x()[v], n.y()[v], n.z()[v]], d.to_array(), "{b}, vertex {v}");
         }
     }
 }
@@ -175,14 +181,14 @@ fn identity_palette_keeps_rest_pose() {
     for b in Backend::available() {
         let (p, n, t) = m.skin(b, false);
         for v in 0..m.n {
-            let x = m.pos.planes().unwrap().get(v).unwrap();
-            let got = Vec3::new(p.x[v], p.y[v], p.z[v]);
+            let x = m.pos.planes().get(v).unwrap();
+            let got = Vec3::new(p.x()[v], p.y()[v], p.z()[v]);
             // Weights sum to 1 within f32 rounding, so the rest pose moves by at most a
             // few ulps of |x|.
             assert!((got - x).abs().max_element() <= 4.0 * f32::EPSILON * x.abs().max_element());
-            let nv = m.nrm.planes().unwrap().get(v).unwrap();
-            assert!((Vec3::new(n.x[v], n.y[v], n.z[v]) - nv).abs().max_element() < 1e-6);
-            assert_eq!(t.w[v].to_bits(), m.tan.w[v].to_bits(), "tangent w copied");
+            let nv = m.nrm.planes().get(v).unwrap();
+            assert!((Vec3::new(n.x()[v], n.y()[v], n.z()[v]) - nv).abs().max_element() < 1e-6);
+            assert_eq!(t.w()[v].to_bits(), m.tan.w()[v].to_bits(), "tangent w copied");
         }
     }
 }
@@ -193,11 +199,11 @@ fn renormalized_normals_are_unit() {
     for b in Backend::available() {
         let (_, n, t) = m.skin(b, true);
         for v in 0..m.n {
-            let l = Vec3::new(n.x[v], n.y[v], n.z[v]).length();
+            let l = Vec3::new(n.x()[v], n.y()[v], n.z()[v]).length();
             assert!((l - 1.0).abs() < 1e-6, "{b}: |n| = {l}");
-            let l = Vec4::new(t.x[v], t.y[v], t.z[v], 0.0).length();
+            let l = Vec4::new(t.x()[v], t.y()[v], t.z()[v], 0.0).length();
             assert!((l - 1.0).abs() < 1e-6, "{b}: |t| = {l}");
-            assert!(t.w[v] == 1.0 || t.w[v] == -1.0);
+            assert!(t.w()[v] == 1.0 || t.w()[v] == -1.0);
         }
     }
 }
@@ -212,11 +218,10 @@ fn zero_normals_stay_zero_when_renormalized() {
     for b in Backend::available() {
         let mut out = Vec3Buffer::zeroed(n);
         let mut on = Vec3Buffer::zeroed(n);
-        on.x.fill(7.0);
+        on.planes_mut().planes_mut()[0].fill(7.0);
         let input = SkinInput::new(Vec3Planes::new(&ones, &ones, &ones).unwrap())
             .with_normals(Vec3Planes::new(&zeros, &zeros, &zeros).unwrap());
-        let mut output =
-            SkinOutput::new(out.planes_mut().unwrap()).with_normals(on.planes_mut().unwrap());
+        let mut output = SkinOutput::new(out.planes_mut()).with_normals(on.planes_mut());
         b.skin(
             &[JointMatrix::IDENTITY],
             &infl,
@@ -225,8 +230,8 @@ fn zero_normals_stay_zero_when_renormalized() {
             SkinOptions { renormalize: true },
         )
         .unwrap();
-        assert!(on.x.iter().chain(&on.y).chain(&on.z).all(|&v| v == 0.0), "{b}");
-        assert_eq!(out.x, ones);
+        assert!(on.x().iter().chain(on.y()).chain(on.z()).all(|&v| v == 0.0), "{b}");
+        assert_eq!(out.x(), &ones[..]);
     }
 }
 
@@ -234,8 +239,8 @@ fn zero_normals_stay_zero_when_renormalized() {
 fn switched_off_streams_are_not_written() {
     let m = mesh(40, 2, 5, 1);
     let mut p = Vec3Buffer::zeroed(m.n);
-    let input = SkinInput::new(m.pos.planes().unwrap()).with_normals(m.nrm.planes().unwrap());
-    let mut output = SkinOutput::new(p.planes_mut().unwrap());
+    let input = SkinInput::new(m.pos.planes()).with_normals(m.nrm.planes());
+    let mut output = SkinOutput::new(p.planes_mut());
     skin(&m.palette, &m.influences(), &input, &mut output, SkinOptions::default()).unwrap();
     let (full, _, _) = m.skin(Backend::Scalar, false);
     assert_eq!(p, full);
@@ -274,22 +279,10 @@ fn quantized_weights_match_their_dequantized_f32() {
     let iff = Influences::new(&jp, &fp, 4, WeightSumPolicy::DEFAULT).unwrap();
     let mut a = Vec3Buffer::zeroed(n);
     let mut b = Vec3Buffer::zeroed(n);
-    let input = SkinInput::new(m.pos.planes().unwrap());
-    skin(
-        &m.palette,
-        &iq,
-        &input,
-        &mut SkinOutput::new(a.planes_mut().unwrap()),
-        SkinOptions::default(),
-    )
-    .unwrap();
-    skin(
-        &m.palette,
-        &iff,
-        &input,
-        &mut SkinOutput::new(b.planes_mut().unwrap()),
-        SkinOptions::default(),
-    )
-    .unwrap();
+    let input = SkinInput::new(m.pos.planes());
+    skin(&m.palette, &iq, &input, &mut SkinOutput::new(a.planes_mut()), SkinOptions::default())
+        .unwrap();
+    skin(&m.palette, &iff, &input, &mut SkinOutput::new(b.planes_mut()), SkinOptions::default())
+        .unwrap();
     assert_eq!(a, b);
 }

@@ -48,15 +48,15 @@ fn vec3_buffer_from_interleaved_splits_planes_and_round_trips() {
     let b = Vec3Buffer::from_interleaved(&src);
     assert_eq!(b.len(), 5);
     assert!(!b.is_empty());
-    assert_eq!(bits(&b.x), bits(&src.iter().map(|v| v[0]).collect::<Vec<_>>()));
-    assert_eq!(bits(&b.y), bits(&src.iter().map(|v| v[1]).collect::<Vec<_>>()));
-    assert_eq!(bits(&b.z), bits(&src.iter().map(|v| v[2]).collect::<Vec<_>>()));
+    assert_eq!(bits(b.x()), bits(&src.iter().map(|v| v[0]).collect::<Vec<_>>()));
+    assert_eq!(bits(b.y()), bits(&src.iter().map(|v| v[1]).collect::<Vec<_>>()));
+    assert_eq!(bits(b.z()), bits(&src.iter().map(|v| v[2]).collect::<Vec<_>>()));
     assert_eq!(bits3(&b.to_interleaved()), bits3(&src));
     // The views see the same planes.
-    let p = b.planes().unwrap();
+    let p = b.planes();
     assert_eq!(p.len(), 5);
     let [x, y, z] = p.planes();
-    assert_eq!((bits(x), bits(y), bits(z)), (bits(&b.x), bits(&b.y), bits(&b.z)));
+    assert_eq!((bits(x), bits(y), bits(z)), (bits(b.x()), bits(b.y()), bits(b.z())));
     assert_eq!(p.get(0), Some(Vec3::new(1.0, 2.0, 3.0)));
     assert_eq!(p.get(5), None);
 }
@@ -66,7 +66,7 @@ fn vec3_buffer_from_vec3_round_trips() {
     let src: Vec<Vec3> = triples().into_iter().map(Vec3::from_array).collect();
     let b = Vec3Buffer::from_vec3(&src);
     let c = Vec3Buffer::from_interleaved(&triples());
-    assert_eq!((bits(&b.x), bits(&b.y), bits(&b.z)), (bits(&c.x), bits(&c.y), bits(&c.z)));
+    assert_eq!((bits(b.x()), bits(b.y()), bits(b.z())), (bits(c.x()), bits(c.y()), bits(c.z())));
     let back = b.to_vec3();
     assert_eq!(back.len(), src.len());
     for (a, s) in back.iter().zip(&src) {
@@ -81,7 +81,7 @@ fn vec4_buffer_from_interleaved_round_trips() {
     let b = Vec4Buffer::from_interleaved(&src);
     assert_eq!(b.len(), 5);
     assert_eq!(
-        bits(&b.w),
+        bits(b.w()),
         vec![
             (-0.5f32).to_bits(),
             (-1.5f32).to_bits(),
@@ -90,13 +90,13 @@ fn vec4_buffer_from_interleaved_round_trips() {
             (-4.5f32).to_bits()
         ]
     );
-    assert_eq!(bits(&b.x), bits(&src.iter().map(|v| v[0]).collect::<Vec<_>>()));
-    assert_eq!(bits(&b.y), bits(&src.iter().map(|v| v[1]).collect::<Vec<_>>()));
-    assert_eq!(bits(&b.z), bits(&src.iter().map(|v| v[2]).collect::<Vec<_>>()));
+    assert_eq!(bits(b.x()), bits(&src.iter().map(|v| v[0]).collect::<Vec<_>>()));
+    assert_eq!(bits(b.y()), bits(&src.iter().map(|v| v[1]).collect::<Vec<_>>()));
+    assert_eq!(bits(b.z()), bits(&src.iter().map(|v| v[2]).collect::<Vec<_>>()));
     assert_eq!(bits4(&b.to_interleaved()), bits4(&src));
-    let p = b.planes().unwrap();
+    let p = b.planes();
     assert_eq!(p.len(), 5);
-    assert_eq!(bits(p.w()), bits(&b.w));
+    assert_eq!(bits(p.w()), bits(b.w()));
     assert_eq!(p.get(0), Some(Vec4::new(1.0, 2.0, 3.0, -0.5)));
     assert_eq!(p.get(5), None);
 }
@@ -104,7 +104,10 @@ fn vec4_buffer_from_interleaved_round_trips() {
 #[test]
 fn buffers_zeroed_and_empty() {
     let b = Vec3Buffer::zeroed(3);
-    assert_eq!((b.x.clone(), b.y.clone(), b.z.clone()), (vec![0.0; 3], vec![0.0; 3], vec![0.0; 3]));
+    assert_eq!(
+        (b.x().to_vec(), b.y().to_vec(), b.z().to_vec()),
+        (vec![0.0; 3], vec![0.0; 3], vec![0.0; 3])
+    );
     assert_eq!(b.to_interleaved(), vec![[0.0; 3]; 3]);
     let t = Vec4Buffer::zeroed(2);
     assert_eq!(t.to_interleaved(), vec![[0.0; 4]; 2]);
@@ -117,30 +120,58 @@ fn buffers_zeroed_and_empty() {
     assert_eq!(e4, Vec4Buffer::default());
 }
 
-#[test]
-fn buffers_resized_apart_report_the_plane() {
-    let mut b = Vec3Buffer::zeroed(4);
-    b.z.push(1.0);
-    assert_eq!(b.planes().unwrap_err(), Error::PlaneMismatch { axis: 'z', expected: 4, found: 5 });
-    assert_eq!(
-        b.planes_mut().unwrap_err(),
-        Error::PlaneMismatch { axis: 'z', expected: 4, found: 5 }
-    );
-    // Interleaving runs over the shortest plane.
-    assert_eq!(b.to_interleaved().len(), 4);
-    assert_eq!(b.to_vec3().len(), 4);
-    b.y.pop();
-    assert_eq!(b.planes().unwrap_err(), Error::PlaneMismatch { axis: 'y', expected: 4, found: 3 });
-    assert_eq!(b.to_interleaved().len(), 3);
+/// Byte offset of a plane's start within a 4 KiB page.
+fn page_offset(p: &[f32]) -> usize {
+    p.as_ptr() as usize % 4096
+}
 
-    let mut t = Vec4Buffer::zeroed(4);
-    t.w.truncate(1);
-    assert_eq!(t.planes().unwrap_err(), Error::PlaneMismatch { axis: 'w', expected: 4, found: 1 });
-    assert_eq!(
-        t.planes_mut().unwrap_err(),
-        Error::PlaneMismatch { axis: 'w', expected: 4, found: 1 }
-    );
-    assert_eq!(t.to_interleaved().len(), 1);
+#[test]
+fn large_buffers_stagger_their_planes_modulo_4_kib() {
+    // Sizes where separate page-aligned allocations would put every plane at the same
+    // 4 KiB offset: the buffers' planes must start at least a cache line apart there.
+    for n in [1024, 4096, 10_000, 100_000] {
+        let b = Vec3Buffer::zeroed(n);
+        let t = Vec4Buffer::zeroed(n);
+        let mut offsets: Vec<usize> = b.planes().planes().iter().map(|p| page_offset(p)).collect();
+        let [tx, ty, tz] = t.planes().xyz().planes();
+        let t_offsets = [tx, ty, tz, t.w()].map(page_offset);
+        for set in [&offsets[..], &t_offsets[..]] {
+            for (i, a) in set.iter().enumerate() {
+                for c in &set[i + 1..] {
+                    let d = a.abs_diff(*c).min(4096 - a.abs_diff(*c));
+                    assert!(d >= 64, "n = {n}: planes {set:?} closer than a cache line");
+                }
+            }
+        }
+        // Every plane holds exactly n floats, zeroed, inside the one allocation.
+        assert!(b.planes().planes().iter().all(|p| p.len() == n && p.iter().all(|&f| f == 0.0)));
+        offsets.clear();
+    }
+    // Small buffers are packed: no page of padding for a handful of vertices.
+    let small = Vec3Buffer::from_interleaved(&triples());
+    let [x, y, z] = small.planes().planes();
+    let gap = |a: &[f32], b: &[f32]| b.as_ptr() as usize - a.as_ptr() as usize;
+    assert!(gap(x, y) <= 64 && gap(y, z) <= 64);
+}
+
+#[test]
+fn buffer_writes_land_in_the_right_plane() {
+    let mut b = Vec3Buffer::zeroed(2000);
+    {
+        let mut v = b.planes_mut();
+        let [x, y, z] = v.planes_mut();
+        x.fill(1.0);
+        y.fill(2.0);
+        z.fill(3.0);
+    }
+    assert!(b.x().iter().all(|&f| f == 1.0));
+    assert!(b.y().iter().all(|&f| f == 2.0));
+    assert!(b.z().iter().all(|&f| f == 3.0));
+    assert_eq!(b.get(1999), Some(Vec3::new(1.0, 2.0, 3.0)));
+    assert_eq!(b.clone(), b);
+    let mut t = Vec4Buffer::zeroed(1500);
+    t.planes_mut().planes_mut()[3].fill(-1.0);
+    assert!(t.w().iter().all(|&f| f == -1.0) && t.z().iter().all(|&f| f == 0.0));
 }
 
 // ---------------------------------------------------------------------------------

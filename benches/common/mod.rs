@@ -320,15 +320,15 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
 
     /// This crate's kernel on backend `b`.
     pub fn skin(&self, b: Backend, streams: Streams, out: &mut Outputs) {
-        let mut input = SkinInput::new(self.pos.planes().unwrap());
-        let mut output = SkinOutput::new(out.pos.planes_mut().unwrap());
+        let mut input = SkinInput::new(self.pos.planes());
+        let mut output = SkinOutput::new(out.pos.planes_mut());
         if streams.normals() {
-            input = input.with_normals(self.nrm.planes().unwrap());
-            output = output.with_normals(out.nrm.planes_mut().unwrap());
+            input = input.with_normals(self.nrm.planes());
+            output = output.with_normals(out.nrm.planes_mut());
         }
         if streams.tangents() {
-            input = input.with_tangents(self.tan.planes().unwrap());
-            output = output.with_tangents(out.tan.planes_mut().unwrap());
+            input = input.with_tangents(self.tan.planes());
+            output = output.with_tangents(out.tan.planes_mut());
         }
         b.skin(&self.palette, &self.influences.view(), &input, &mut output, SkinOptions::default())
             .expect("benchmark inputs are valid");
@@ -362,10 +362,12 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
             copy3(&self.nrm, &mut out.nrm);
         }
         if streams.tangents() {
-            out.tan.x.copy_from_slice(&self.tan.x);
-            out.tan.y.copy_from_slice(&self.tan.y);
-            out.tan.z.copy_from_slice(&self.tan.z);
-            out.tan.w.copy_from_slice(&self.tan.w);
+            let src = self.tan.planes();
+            let [sx, sy, sz] = src.xyz().planes();
+            let mut dst = out.tan.planes_mut();
+            for (d, s) in dst.planes_mut().into_iter().zip([sx, sy, sz, src.w()]) {
+                d.copy_from_slice(s);
+            }
         }
         let fold = xor_fold(bytemuck::cast_slice(self.influences.joints()))
             ^ xor_fold(bytemuck::cast_slice(self.influences.weights()));
@@ -389,18 +391,19 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
                 }
                 if streams.tangents() {
                     let (g, w) = (&got.tan, &want.tan);
-                    let eq = [(&g.x, &w.x), (&g.y, &w.y), (&g.z, &w.z), (&g.w, &w.w)]
-                        .iter()
-                        .all(|(a, b)| bits_eq(a, b));
+                    let eq =
+                        [(&g.x(), &w.x()), (&g.y(), &w.y()), (&g.z(), &w.z()), (&g.w(), &w.w())]
+                            .iter()
+                            .all(|(a, b)| bits_eq(a, b));
                     assert!(eq, "{name} tangents differ from scalar");
                 }
             }
             Engine::NaiveGlam => {
                 for v in 0..self.n {
-                    let p = Vec3::new(want.pos.x[v], want.pos.y[v], want.pos.z[v]);
+                    let p = Vec3::new(want.pos.x()[v], want.pos.y()[v], want.pos.z()[v]);
                     assert!((got.aos_pos[v] - p).length() < 1e-3, "{name} wrong at vertex {v}");
                     if streams.normals() {
-                        let q = Vec3::new(want.nrm.x[v], want.nrm.y[v], want.nrm.z[v]);
+                        let q = Vec3::new(want.nrm.x()[v], want.nrm.y()[v], want.nrm.z()[v]);
                         assert!((got.aos_nrm[v] - q).length() < 1e-3, "{name} normal {v}");
                     }
                 }
@@ -441,13 +444,13 @@ pub const OZZ_REL: f32 = 1e-5;
 /// [`OZZ_REL`], panicking with the first offending vertex.
 pub fn check_aos(name: &str, pos: &[[f32; 3]], nrm: Option<&[[f32; 3]]>, want: &Outputs) {
     let close = |g: f32, w: f32| (g - w).abs() <= OZZ_REL * w.abs().max(1.0);
-    let planes = |b: &Vec3Buffer, v: usize| [b.x[v], b.y[v], b.z[v]];
+    let planes = |b: &Vec3Buffer, v: usize| [b.x()[v], b.y()[v], b.z()[v]];
     let mut streams = vec![("position", pos, &want.pos)];
     if let Some(n) = nrm {
         streams.push(("normal", n, &want.nrm));
     }
     for (what, got, want) in streams {
-        assert_eq!(got.len(), want.x.len(), "{name}: {what} count");
+        assert_eq!(got.len(), want.x().len(), "{name}: {what} count");
         for (v, g) in got.iter().enumerate() {
             let w = planes(want, v);
             assert!(
@@ -459,9 +462,10 @@ pub fn check_aos(name: &str, pos: &[[f32; 3]], nrm: Option<&[[f32; 3]]>, want: &
 }
 
 fn copy3(src: &Vec3Buffer, dst: &mut Vec3Buffer) {
-    dst.x.copy_from_slice(&src.x);
-    dst.y.copy_from_slice(&src.y);
-    dst.z.copy_from_slice(&src.z);
+    let mut d = dst.planes_mut();
+    for (d, s) in d.planes_mut().into_iter().zip(src.planes().planes()) {
+        d.copy_from_slice(s);
+    }
 }
 
 /// XOR of all 8-byte words (and the unaligned ends' bytes): streams through memory and
@@ -486,5 +490,5 @@ fn bits_eq(a: &[f32], b: &[f32]) -> bool {
 }
 
 fn bits_eq3(a: &Vec3Buffer, b: &Vec3Buffer) -> bool {
-    bits_eq(&a.x, &b.x) && bits_eq(&a.y, &b.y) && bits_eq(&a.z, &b.z)
+    bits_eq(a.x(), b.x()) && bits_eq(a.y(), b.y()) && bits_eq(a.z(), b.z())
 }

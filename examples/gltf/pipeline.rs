@@ -688,15 +688,15 @@ impl Job<'_> {
         let mut out_n = self.nrm.map(|n| Vec3Buffer::zeroed(n.len()));
         let tan = self.tan.map(Vec4Buffer::from_interleaved);
         let mut out_t = self.tan.map(|t| Vec4Buffer::zeroed(t.len()));
-        let mut input = SkinInput::new(pos.planes().map_err(e)?);
-        let mut output = SkinOutput::new(out.planes_mut().map_err(e)?);
+        let mut input = SkinInput::new(pos.planes());
+        let mut output = SkinOutput::new(out.planes_mut());
         if let (Some(n), Some(o)) = (&nrm, &mut out_n) {
-            input = input.with_normals(n.planes().map_err(e)?);
-            output = output.with_normals(o.planes_mut().map_err(e)?);
+            input = input.with_normals(n.planes());
+            output = output.with_normals(o.planes_mut());
         }
         if let (Some(t), Some(o)) = (&tan, &mut out_t) {
-            input = input.with_tangents(t.planes().map_err(e)?);
-            output = output.with_tangents(o.planes_mut().map_err(e)?);
+            input = input.with_tangents(t.planes());
+            output = output.with_tangents(o.planes_mut());
         }
         skinning::skin(self.palette, &infl.view(), &input, &mut output, SkinOptions::default())
             .map_err(e)?;

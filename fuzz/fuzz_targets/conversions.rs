@@ -495,7 +495,7 @@ fn vectors(inp_vectors: &[[f32; 4]], p: Perturb) {
     assert_eq!(bits3(&back), bits3(&v3), "Vec3Buffer vec3 round trip");
 
     let mut dst = exact_filled([SENTINEL; 3], p.len(9, m));
-    let r = buf.planes().expect("equal planes").interleave_into(&mut dst);
+    let r = buf.planes().interleave_into(&mut dst);
     let len_error = |expected: usize, found: usize| {
         (expected != found).then_some(Error::LengthMismatch {
             stream: Stream::Interleaved,
@@ -515,28 +515,27 @@ fn vectors(inp_vectors: &[[f32; 4]], p: Perturb) {
 
     let src = exact((0..p.len(8, m)).map(|i| v3.get(i).copied().unwrap_or([1.0; 3])));
     let mut z = Vec3Buffer::zeroed(m);
-    let r = z.planes_mut().expect("equal planes").deinterleave_from(&src);
+    let r = z.planes_mut().deinterleave_from(&src);
     assert_result("Vec3PlanesMut::deinterleave_from", &r, &len_error(m, src.len()));
     let zero3 = vec![[0.0f32; 3]; m];
     assert_eq!(bits3(&z.to_interleaved()), bits3(if r.is_ok() { &v3 } else { &zero3 }));
     let src_glam: Vec<Vec3> = src.iter().map(|&v| Vec3::from_array(v)).collect();
     let mut z = Vec3Buffer::zeroed(m);
-    let r = z.planes_mut().expect("equal planes").deinterleave_from_vec3(&src_glam);
+    let r = z.planes_mut().deinterleave_from_vec3(&src_glam);
     assert_result("Vec3PlanesMut::deinterleave_from_vec3", &r, &len_error(m, src.len()));
     assert_eq!(bits3(&z.to_interleaved()), bits3(if r.is_ok() { &v3 } else { &zero3 }));
 
-    let mut apart = buf.clone();
-    apart.z.push(0.0);
-    let expected = Some(Error::PlaneMismatch { axis: 'z', expected: m, found: m + 1 });
-    assert_result("Vec3Buffer::planes (resized apart)", &apart.planes(), &expected);
-    assert_result("Vec3Buffer::planes_mut (resized apart)", &apart.planes_mut(), &expected);
+    // Owned buffers keep their planes in one allocation: a clone is equal, and its
+    // views have the buffer's length in every plane.
+    let copy = buf.clone();
+    assert!(copy == buf && copy.planes().planes().iter().all(|p| p.len() == m));
 
     let v4: Box<[[f32; 4]]> = exact(inp_vectors.iter().copied());
     let buf = Vec4Buffer::from_interleaved(&v4);
     assert_eq!((buf.len(), buf.is_empty()), (m, m == 0));
     assert_eq!(bits4(&buf.to_interleaved()), bits4(&v4), "Vec4Buffer round trip");
     let mut dst = exact_filled([SENTINEL; 4], p.len(9, m));
-    let r = buf.planes().expect("equal planes").interleave_into(&mut dst);
+    let r = buf.planes().interleave_into(&mut dst);
     assert_result("Vec4Planes::interleave_into", &r, &len_error(m, dst.len()));
     if r.is_ok() {
         assert_eq!(bits4(&dst), bits4(&v4));
@@ -548,16 +547,11 @@ fn vectors(inp_vectors: &[[f32; 4]], p: Perturb) {
     }
     let src = exact((0..p.len(8, m)).map(|i| v4.get(i).copied().unwrap_or([1.0; 4])));
     let mut z = Vec4Buffer::zeroed(m);
-    let r = z.planes_mut().expect("equal planes").deinterleave_from(&src);
+    let r = z.planes_mut().deinterleave_from(&src);
     assert_result("Vec4PlanesMut::deinterleave_from", &r, &len_error(m, src.len()));
     let zero4 = vec![[0.0f32; 4]; m];
     assert_eq!(bits4(&z.to_interleaved()), bits4(if r.is_ok() { &v4 } else { &zero4 }));
-    let mut apart = buf;
-    apart.w.pop();
-    if m > 0 {
-        let expected = Some(Error::PlaneMismatch { axis: 'w', expected: m, found: m - 1 });
-        assert_result("Vec4Buffer::planes (resized apart)", &apart.planes(), &expected);
-    }
+    assert_eq!((buf.planes().len(), buf.w().len()), (m, m));
 }
 
 fn types<J: FuzzJoint, W: FuzzWeight>(b: &mut Bytes<'_>) {
