@@ -38,9 +38,10 @@
 //! 6. **Tangent w** is copied bit for bit.
 //!
 //! NaN results are NaN on every backend, but which NaN (sign and payload) is not part of
-//! the contract: invalid operations give the target's default NaN (`0xffc00000` on x86,
-//! `0x7fc00000` on aarch64 and wasm), and which operand's payload propagates depends on
-//! operand order, which vectorised code does not preserve. With validated influences a
+//! the contract, and it differs between backends on one CPU (scalar `0xffc00000`, AVX2
+//! `0x7fc00000` for the same vertex on x86): invalid operations give the target's default
+//! NaN, and which operand's payload propagates depends on operand order, which vectorised
+//! code does not preserve. With validated influences a
 //! NaN can only come from a non-finite palette entry.
 //!
 //! Tails: the last partial block is copied into a zeroed stack block, run through the
