@@ -1,29 +1,82 @@
-//! Every backend gives the same bits as the scalar reference, over random inputs that
-//! reach every lane width, tail length, slice offset, slot count, joint and weight type
-//! and stream combination, with values from denormal to 1e30.
+//! The bit-exact suites. First the scalar backend against an independent model of the
+//! arithmetic contract (`tests/support/model.rs`, written from the documentation, not
+//! from the kernel), then every other backend against scalar, over random inputs that
+//! reach every lane width and tail length, all six joint/weight type pairs, joints
+//! across the whole `u8` and `u16` range (palettes up to 65,536 entries), an offset of
+//! its own for every input, influence and output plane, 1–8 slots, every stream
+//! combination, renormalisation on and off, and values from denormal to 1e30.
 //!
-//! One generic body, expanded once per backend other than scalar, the reference. A backend this machine cannot run is
-//! reported as skipped on stderr, never silently passed. `PROPTEST_CASES` sets the case
-//! count (CI raises it to 10,000).
+//! One generic body ([`check`]), expanded once per backend. A backend this machine
+//! cannot run is reported as skipped on stderr, never silently passed. `PROPTEST_CASES`
+//! sets the case count (CI raises it to 10,000).
 
 use proptest::prelude::*;
 use skinning::*;
+
+#[path = "support/model.rs"]
+mod model;
+
+/// Written into every output plane before a call: an element a backend forgot to write
+/// keeps it. No output has these bits: the suites draw no NaN input, so every NaN the
+/// arithmetic makes has the default payload (and the non-finite palette cases use
+/// `f32::NAN`), never this one.
+const SENTINEL: f32 = f32::from_bits(0x7fc0_1234);
+/// Sentinel elements after each output plane's end, to catch a write past it.
+const SLACK: usize = 3;
+
+/// How the palette is made.
+#[derive(Clone, Debug)]
+enum Palette {
+    /// Every entry drawn by proptest (small palettes).
+    Drawn(Vec<[f32; 12]>),
+    /// `len` entries (up to 65,536) from a generator seeded with `seed`, with the same
+    /// value classes as [`value`]: too many to draw one by one (and to print).
+    Seeded { len: usize, seed: u64 },
+}
 
 /// Raw material for one call; the typed inputs are derived from it.
 #[derive(Clone, Debug)]
 struct Case {
     n: usize,
     slots: usize,
-    offset: usize,
-    palette: Vec<[f32; 12]>,
+    /// Joint type (0: `u8`, 1: `u16`) and weight type (0: `f32`, 1: `Unorm8`,
+    /// 2: `Unorm16`): the six pairs of [`outputs`].
+    types: (u8, u8),
+    palette: Palette,
+    /// Slot-major, `n` per slot, every one below the palette's length.
     joints: Vec<u16>,
     weights: Vec<u32>,
-    planes: Vec<f32>,
+    /// The ten input planes' values, `n` each: positions xyz, normals xyz, tangents xyzw.
+    values: Vec<f32>,
+    /// Where each input plane starts in its buffer (the elements before are NaN).
+    in_offsets: [usize; 10],
+    /// Where each output plane starts in its buffer.
+    out_offsets: [usize; 10],
+    /// Where each joint plane (0..8) and weight plane (8..16) starts in its buffer.
+    influence_offsets: [usize; 16],
     normals: bool,
     tangents: bool,
     renormalize: bool,
-    /// Which joint/weight type pair (see [`outputs`]): `types.1` in 0..3.
-    types: (u8, u8),
+}
+
+/// A float of one of the [`value`] classes, from integers: `class` picks the class,
+/// `r` the value within it. Used where proptest's float sampler is too slow (under
+/// miri, and for the entries of big palettes).
+fn value_from(class: u8, r: u32) -> f32 {
+    // A float in [0, 1) from the top 24 bits, then a signed one in [-1, 1).
+    let unit = (r >> 8) as f32 / (1u32 << 24) as f32;
+    let signed = 2.0 * unit - 1.0;
+    match class % 12 {
+        0..=3 => 10.0 * signed,
+        4 => 1e-30 * signed,
+        5 => f32::from_bits(1 + r % 0x007f_ffff),
+        6 => -f32::from_bits(1 + r % 0x007f_ffff),
+        7 => 1e30 * signed,
+        8 => 0.0,
+        9 => -0.0,
+        10 => (r % 2000) as f32 - 1000.0,
+        _ => 1e6 * signed,
+    }
 }
 
 /// A float from one of several classes: ordinary, tiny, denormal, huge, signed zeros,
@@ -43,140 +96,277 @@ fn value() -> impl Strategy<Value = f32> {
     ]
 }
 
-/// Vertex counts: 0…49 (every tail around lane widths 1, 4, 8 and 16) and random large
-/// ones. Under miri, which interprets every operation, only 0…3·8+1 (every AVX2 and SSE2
-/// tail, more than one full block of each) and palettes of up to 8 joints.
-#[cfg(not(miri))]
-fn sizes() -> impl Strategy<Value = (usize, usize, usize, usize)> {
-    (prop_oneof![3 => 0usize..=49, 1 => 50usize..400], 1usize..=8, 0usize..17, 1usize..70)
-}
-
-#[cfg(miri)]
-fn sizes() -> impl Strategy<Value = (usize, usize, usize, usize)> {
-    (0usize..=25, 1usize..=8, 0usize..9, 1usize..9)
-}
-
 /// The same classes under miri, drawn from integers: proptest's float-range sampler
 /// costs seconds per value when interpreted, and a case holds hundreds of values.
 #[cfg(miri)]
 fn value() -> impl Strategy<Value = f32> {
-    (0u8..12, any::<u32>()).prop_map(|(class, r)| {
-        // A float in [0, 1) from the top 24 bits, then a signed one in [-1, 1).
-        let unit = (r >> 8) as f32 / (1u32 << 24) as f32;
-        let signed = 2.0 * unit - 1.0;
-        match class {
-            0..=3 => 10.0 * signed,
-            4 => 1e-30 * signed,
-            5 => f32::from_bits(1 + r % 0x007f_ffff),
-            6 => -f32::from_bits(1 + r % 0x007f_ffff),
-            7 => 1e30 * signed,
-            8 => 0.0,
-            9 => -0.0,
-            10 => (r % 2000) as f32 - 1000.0,
-            _ => 1e6 * signed,
-        }
-    })
+    (0u8..12, any::<u32>()).prop_map(|(class, r)| value_from(class, r))
+}
+
+/// Vertex counts: 0…49 (every tail around lane widths 1, 4, 8 and 16) and random large
+/// ones; slots 1…8; plane offsets 0…16 (every misalignment of a 64-byte vector).
+/// Under miri, which interprets every operation, only 0…3·8+1 vertices (every AVX2 and
+/// SSE2 tail, more than one full block of each) and offsets 0…8.
+#[cfg(not(miri))]
+fn shape() -> impl Strategy<Value = (usize, usize, usize)> {
+    (prop_oneof![3 => 0usize..=49, 1 => 50usize..400], 1usize..=8, Just(17))
+}
+
+#[cfg(miri)]
+fn shape() -> impl Strategy<Value = (usize, usize, usize)> {
+    (0usize..=25, 1usize..=8, Just(9))
+}
+
+/// The palette length and the strategy of one joint. Most cases draw a small palette
+/// (1…69 entries, every one drawn); 8 in 50 a medium one (70…256 entries for `u8`
+/// joints, so they reach 255; 70…1,024 for `u16`, past 255); 1 in 50 a big one (256
+/// for `u8`; for `u16` 65,536 half the time, else 256…65,536), with joints mostly in
+/// the top 300 entries. Under miri only small ones (1…8 entries).
+#[cfg(not(miri))]
+fn palette_len(u16_joints: bool) -> impl Strategy<Value = (usize, bool)> {
+    let medium = if u16_joints { 70usize..=1024 } else { 70usize..=256 };
+    let big = if u16_joints {
+        prop_oneof![Just(65_536usize), 256usize..=65_536].boxed()
+    } else {
+        Just(256usize).boxed()
+    };
+    prop_oneof![
+        41 => (1usize..70).prop_map(|l| (l, false)),
+        8 => medium.prop_map(|l| (l, true)),
+        1 => big.prop_map(|l| (l, true)),
+    ]
+}
+
+#[cfg(miri)]
+fn palette_len(_u16_joints: bool) -> impl Strategy<Value = (usize, bool)> {
+    (1usize..9).prop_map(|l| (l, false))
+}
+
+fn joint(len: usize) -> impl Strategy<Value = u16> {
+    let top = len.saturating_sub(300);
+    prop_oneof![1 => 0..len, 3 => top..len].prop_map(|j| j as u16)
 }
 
 fn case() -> impl Strategy<Value = Case> {
-    sizes()
-        .prop_flat_map(|(n, slots, offset, pal)| {
+    ((0u8..2, 0u8..3), shape())
+        .prop_flat_map(|(types, (n, slots, max_offset))| {
+            (Just((types, n, slots, max_offset)), palette_len(types.0 == 1))
+        })
+        .prop_flat_map(|((types, n, slots, max_offset), (len, seeded))| {
             let total = n * slots;
-            let plane = n + offset;
+            let palette = if seeded {
+                any::<u64>().prop_map(move |seed| Palette::Seeded { len, seed }).boxed()
+            } else {
+                proptest::collection::vec(proptest::array::uniform12(value()), len)
+                    .prop_map(Palette::Drawn)
+                    .boxed()
+            };
             (
-                Just((n, slots, offset)),
-                proptest::collection::vec(proptest::array::uniform12(value()), pal),
-                proptest::collection::vec(0u16..pal as u16, total),
+                Just((types, n, slots)),
+                palette,
+                proptest::collection::vec(joint(len), total),
                 proptest::collection::vec(any::<u32>(), total),
-                proptest::collection::vec(value(), plane * 10),
+                proptest::collection::vec(value(), 10 * n),
+                (
+                    proptest::array::uniform10(0..max_offset),
+                    proptest::array::uniform10(0..max_offset),
+                    proptest::array::uniform16(0..max_offset),
+                ),
                 any::<(bool, bool, bool)>(),
-                (0u8..2, 0u8..3),
             )
         })
-        .prop_map(|((n, slots, offset), palette, joints, weights, planes, flags, types)| Case {
+        .prop_map(|((types, n, slots), palette, joints, weights, values, offsets, flags)| Case {
             n,
             slots,
-            offset,
+            types,
             palette,
             joints,
             weights,
-            planes,
+            values,
+            in_offsets: offsets.0,
+            out_offsets: offsets.1,
+            influence_offsets: offsets.2,
             normals: flags.0,
             tangents: flags.1,
             renormalize: flags.2,
-            types,
         })
 }
 
-trait FromRaw: Copy {
+/// splitmix64: a small, fast generator for the entries of seeded palettes.
+fn splitmix(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+fn palette(p: &Palette) -> Vec<JointMatrix> {
+    let rows = |e: [f32; 12]| JointMatrix::from_rows(bytemuck::cast(e));
+    match p {
+        Palette::Drawn(entries) => entries.iter().map(|&e| rows(e)).collect(),
+        Palette::Seeded { len, seed } => {
+            let mut s = *seed;
+            (0..*len)
+                .map(|_| {
+                    rows(core::array::from_fn(|_| {
+                        let r = splitmix(&mut s);
+                        value_from((r >> 32) as u8, r as u32)
+                    }))
+                })
+                .collect()
+        }
+    }
+}
+
+/// A joint type of the suite.
+trait TestJoint: JointIndex + model::ModelJoint {
+    /// Stands before a plane's start: out of range of any palette but the biggest.
+    const FILLER: Self;
+    fn from_u16(j: u16) -> Self;
+}
+impl TestJoint for u8 {
+    const FILLER: Self = u8::MAX;
+    fn from_u16(j: u16) -> Self {
+        u8::try_from(j).expect("u8 cases draw joints below 256")
+    }
+}
+impl TestJoint for u16 {
+    const FILLER: Self = u16::MAX;
+    fn from_u16(j: u16) -> Self {
+        j
+    }
+}
+
+/// A weight type of the suite.
+trait TestWeight: Weight + model::ModelWeight {
+    /// Stands before a plane's start.
+    const FILLER: Self;
     fn from_raw(r: u32) -> Self;
 }
-impl FromRaw for f32 {
+impl TestWeight for f32 {
+    const FILLER: Self = f32::NAN;
     fn from_raw(r: u32) -> Self {
         // Non-negative and finite: a mix of ordinary weights and extreme ones.
         let v = f32::from_bits(r & 0x7fff_ffff);
         if v.is_finite() { if r & 1 == 0 { v % 1.0 } else { v } } else { 0.5 }
     }
 }
-impl FromRaw for Unorm8 {
+impl TestWeight for Unorm8 {
+    const FILLER: Self = Unorm8(u8::MAX);
     fn from_raw(r: u32) -> Self {
         Unorm8(r as u8)
     }
 }
-impl FromRaw for Unorm16 {
+impl TestWeight for Unorm16 {
+    const FILLER: Self = Unorm16(u16::MAX);
     fn from_raw(r: u32) -> Self {
         Unorm16(r as u16)
     }
 }
 
-/// Output planes (10: positions, normals, tangents) after one call.
-fn run<J: JointIndex, W: Weight + FromRaw>(
-    backend: Backend,
-    c: &Case,
-    jconv: fn(u16) -> J,
-) -> Vec<Vec<f32>> {
-    let palette: Vec<JointMatrix> = c.palette.iter().map(|&r| bytemuck::cast(r)).collect();
-    let joints: Vec<J> = c.joints.iter().map(|&j| jconv(j)).collect();
-    let weights: Vec<W> = c.weights.iter().map(|&w| W::from_raw(w)).collect();
-    let jp: Vec<&[J]> = (0..c.slots).map(|k| &joints[k * c.n..(k + 1) * c.n]).collect();
-    let wp: Vec<&[W]> = (0..c.slots).map(|k| &weights[k * c.n..(k + 1) * c.n]).collect();
-    let infl = Influences::new(&jp, &wp, palette.len(), WeightSumPolicy::Unchecked).unwrap();
-    let stride = c.n + c.offset;
-    let p: Vec<&[f32]> =
-        (0..10).map(|i| &c.planes[i * stride + c.offset..(i + 1) * stride]).collect();
-    let mut out: [Vec<f32>; 10] =
-        core::array::from_fn(|_| vec![f32::from_bits(0x7fc0_1234); stride]);
-    let mut input = SkinInput::new(Vec3Planes::new(p[0], p[1], p[2]).unwrap());
-    if c.normals {
-        input = input.with_normals(Vec3Planes::new(p[3], p[4], p[5]).unwrap());
-    }
-    if c.tangents {
-        input = input.with_tangents(Vec4Planes::new(p[6], p[7], p[8], p[9]).unwrap());
-    }
-    {
-        let [o0, o1, o2, o3, o4, o5, o6, o7, o8, o9] = out.each_mut().map(|v| &mut v[c.offset..]);
-        let mut output = SkinOutput::new(Vec3PlanesMut::new(o0, o1, o2).unwrap());
-        if c.normals {
-            output = output.with_normals(Vec3PlanesMut::new(o3, o4, o5).unwrap());
-        }
-        if c.tangents {
-            output = output.with_tangents(Vec4PlanesMut::new(o6, o7, o8, o9).unwrap());
-        }
-        let opts = SkinOptions { renormalize: c.renormalize };
-        backend.skin(&palette, &infl, &input, &mut output, opts).unwrap();
-    }
-    out.to_vec()
+/// `items` after `offset` copies of `filler`: a plane that starts `offset` elements
+/// into its buffer.
+fn at<T: Copy>(offset: usize, filler: T, items: impl Iterator<Item = T>) -> Vec<T> {
+    core::iter::repeat_n(filler, offset).chain(items).collect()
 }
 
-/// Three type pairs cover both joint types and all three weight types. The joint type
-/// only enters the block's offset computation and the weight type only its weight
-/// conversion, independently of each other, so the remaining pairings would add compile
-/// time (32 kernel instances per pair and backend) without adding a code path.
-fn outputs(backend: Backend, c: &Case) -> Vec<Vec<f32>> {
-    match c.types.1 {
-        0 => run::<u16, f32>(backend, c, |j| j),
-        1 => run::<u8, Unorm8>(backend, c, |j| j as u8),
-        _ => run::<u8, Unorm16>(backend, c, |j| j as u8),
+/// The typed inputs of one case, each plane in a buffer of its own at its own offset.
+struct Inputs<J, W> {
+    palette: Vec<JointMatrix>,
+    joints: Vec<Vec<J>>,
+    weights: Vec<Vec<W>>,
+    planes: Vec<Vec<f32>>,
+}
+
+impl<J: TestJoint, W: TestWeight> Inputs<J, W> {
+    fn new(c: &Case) -> Self {
+        let n = c.n;
+        let slot = |k: usize| k * n..(k + 1) * n;
+        let off = &c.influence_offsets;
+        Self {
+            palette: palette(&c.palette),
+            joints: (0..c.slots)
+                .map(|k| at(off[k], J::FILLER, c.joints[slot(k)].iter().map(|&j| J::from_u16(j))))
+                .collect(),
+            weights: (0..c.slots)
+                .map(|k| {
+                    at(off[8 + k], W::FILLER, c.weights[slot(k)].iter().map(|&w| W::from_raw(w)))
+                })
+                .collect(),
+            planes: (0..10)
+                .map(|i| at(c.in_offsets[i], f32::NAN, c.values[slot(i)].iter().copied()))
+                .collect(),
+        }
+    }
+
+    fn joint_planes(&self, c: &Case) -> Vec<&[J]> {
+        self.joints.iter().enumerate().map(|(k, p)| &p[c.influence_offsets[k]..]).collect()
+    }
+
+    fn weight_planes(&self, c: &Case) -> Vec<&[W]> {
+        self.weights.iter().enumerate().map(|(k, p)| &p[c.influence_offsets[8 + k]..]).collect()
+    }
+
+    fn plane(&self, c: &Case, i: usize) -> &[f32] {
+        &self.planes[i][c.in_offsets[i]..]
+    }
+
+    /// Whether plane `i` (of the ten) is skinned in this case.
+    fn on(c: &Case, i: usize) -> bool {
+        i < 3 || (c.normals && i < 6) || (c.tangents && i >= 6)
+    }
+
+    /// What the contract model says plane `i` holds (`None` where not skinned).
+    fn model(&self, c: &Case) -> [Option<Vec<f32>>; 10] {
+        let p = |i| self.plane(c, i);
+        let input = model::Vertices {
+            positions: [p(0), p(1), p(2)],
+            normals: c.normals.then(|| [p(3), p(4), p(5)]),
+            tangents: c.tangents.then(|| [p(6), p(7), p(8), p(9)]),
+        };
+        let (jp, wp) = (self.joint_planes(c), self.weight_planes(c));
+        model::skin(&self.palette, &jp, &wp, &input, c.renormalize).into_planes()
+    }
+
+    /// Skins with `backend` into sentinel-filled buffers, each output plane at its own
+    /// offset with [`SLACK`] elements after it; returns the ten buffers (`None` where
+    /// not skinned).
+    fn run(&self, backend: Backend, c: &Case) -> [Option<Vec<f32>>; 10] {
+        let (jp, wp) = (self.joint_planes(c), self.weight_planes(c));
+        let len = self.palette.len();
+        let infl = Influences::new(&jp, &wp, len, WeightSumPolicy::Unchecked).unwrap();
+        let p = |i| self.plane(c, i);
+        let mut input = SkinInput::new(Vec3Planes::new(p(0), p(1), p(2)).unwrap());
+        if c.normals {
+            input = input.with_normals(Vec3Planes::new(p(3), p(4), p(5)).unwrap());
+        }
+        if c.tangents {
+            input = input.with_tangents(Vec4Planes::new(p(6), p(7), p(8), p(9)).unwrap());
+        }
+        let mut out: [Vec<f32>; 10] =
+            core::array::from_fn(|i| vec![SENTINEL; c.out_offsets[i] + c.n + SLACK]);
+        {
+            let mut k = 0;
+            let [o0, o1, o2, o3, o4, o5, o6, o7, o8, o9] = out.each_mut().map(|v| {
+                k += 1;
+                &mut v[c.out_offsets[k - 1]..][..c.n]
+            });
+            let mut output = SkinOutput::new(Vec3PlanesMut::new(o0, o1, o2).unwrap());
+            if c.normals {
+                output = output.with_normals(Vec3PlanesMut::new(o3, o4, o5).unwrap());
+            }
+            if c.tangents {
+                output = output.with_tangents(Vec4PlanesMut::new(o6, o7, o8, o9).unwrap());
+            }
+            let opts = SkinOptions { renormalize: c.renormalize };
+            backend.skin(&self.palette, &infl, &input, &mut output, opts).unwrap();
+        }
+        let mut i = 0;
+        out.map(|v| {
+            i += 1;
+            Self::on(c, i - 1).then_some(v)
+        })
     }
 }
 
@@ -185,20 +375,111 @@ fn same(a: f32, b: f32) -> bool {
     a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
 }
 
-fn check(backend: Backend, c: &Case) -> Result<(), TestCaseError> {
-    let want = outputs(Backend::Scalar, c);
-    let got = outputs(backend, c);
-    for (plane, (w, g)) in want.iter().zip(&got).enumerate() {
-        for (i, (&a, &b)) in w.iter().zip(g).enumerate() {
+/// The `n` values of each skinned output plane, after checking that the elements
+/// around them still hold the sentinel.
+fn written(
+    who: Backend,
+    c: &Case,
+    out: [Option<Vec<f32>>; 10],
+) -> Result<[Option<Vec<f32>>; 10], TestCaseError> {
+    let mut planes: [Option<Vec<f32>>; 10] = Default::default();
+    for (i, buf) in out.into_iter().enumerate() {
+        let Some(buf) = buf else { continue };
+        let off = c.out_offsets[i];
+        for (j, v) in buf[..off].iter().chain(&buf[off + c.n..]).enumerate() {
+            let at = if j < off { j } else { j + c.n };
             prop_assert!(
-                same(a, b),
-                "{backend}: plane {plane}, index {i}: scalar {a:e} ({:#x}) vs {b:e} ({:#x})",
+                v.to_bits() == SENTINEL.to_bits(),
+                "{who}: plane {i}: element {at} outside {off}..{} written: {v:e}",
+                off + c.n
+            );
+        }
+        let values = &buf[off..off + c.n];
+        if let Some(v) = values.iter().position(|v| v.to_bits() == SENTINEL.to_bits()) {
+            prop_assert!(false, "{who}: plane {i}: vertex {v} not written");
+        }
+        planes[i] = Some(values.to_vec());
+    }
+    Ok(planes)
+}
+
+/// The one body of every suite: `backend` against its reference, bit for bit. The
+/// reference of the scalar backend is the contract model; of every other backend,
+/// the scalar backend.
+fn check(backend: Backend, c: &Case) -> Result<(), TestCaseError> {
+    match c.types {
+        (0, 0) => check_typed::<u8, f32>(backend, c),
+        (0, 1) => check_typed::<u8, Unorm8>(backend, c),
+        (0, _) => check_typed::<u8, Unorm16>(backend, c),
+        (_, 0) => check_typed::<u16, f32>(backend, c),
+        (_, 1) => check_typed::<u16, Unorm8>(backend, c),
+        (_, _) => check_typed::<u16, Unorm16>(backend, c),
+    }
+}
+
+fn check_typed<J: TestJoint, W: TestWeight>(
+    backend: Backend,
+    c: &Case,
+) -> Result<(), TestCaseError> {
+    let inputs = Inputs::<J, W>::new(c);
+    let (reference, want) = if backend == Backend::Scalar {
+        let (jp, wp) = (inputs.joint_planes(c), inputs.weight_planes(c));
+        let len = inputs.palette.len();
+        let expected = model::influences_error(&jp, &wp, len, WeightSumPolicy::Unchecked);
+        prop_assert!(expected.is_none(), "the model rejects the case: {expected:?}");
+        ("contract model", inputs.model(c))
+    } else {
+        ("scalar", written(Backend::Scalar, c, inputs.run(Backend::Scalar, c))?)
+    };
+    let got = written(backend, c, inputs.run(backend, c))?;
+    for (plane, (w, g)) in want.iter().zip(&got).enumerate() {
+        prop_assert_eq!(w.is_some(), g.is_some(), "plane {} skinned on one side only", plane);
+        let (Some(w), Some(g)) = (w, g) else { continue };
+        for (i, (&a, &b)) in w.iter().zip(g).enumerate() {
+            // Tangent w is copied: the very bits, NaN payload included.
+            let equal = if plane == 9 { a.to_bits() == b.to_bits() } else { same(a, b) };
+            prop_assert!(
+                equal,
+                "{backend}: plane {plane}, vertex {i}: {reference} {a:e} ({:#x}) vs {b:e} ({:#x})",
                 a.to_bits(),
                 b.to_bits()
             );
         }
     }
     Ok(())
+}
+
+/// Palettes with NaN, ±inf, signed zeros and huge entries, reached with zero and
+/// non-zero weights, for `backend` against its reference (see [`check`]).
+fn check_non_finite_palettes(backend: Backend) {
+    let specials = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 0.0, -0.0, 1e38];
+    for (s, &v) in specials.iter().enumerate() {
+        let mut entries = vec![[0.5f32; 12]; 3];
+        entries[1][s % 12] = v;
+        entries[2][(s * 5) % 12] = -v;
+        for n in [1usize, 5, 17, 33] {
+            for types in [(1, (s % 3) as u8), (0, ((s + 1) % 3) as u8)] {
+                let c = Case {
+                    n,
+                    slots: 3,
+                    types,
+                    palette: Palette::Drawn(entries.clone()),
+                    joints: (0..3 * n).map(|i| (i % 3) as u16).collect(),
+                    weights: (0..3 * n as u32).map(|i| (i * 977) % 3).collect(),
+                    values: (0..10 * n).map(|i| i as f32 * 0.25 - 3.0).collect(),
+                    in_offsets: core::array::from_fn(|i| i % 3),
+                    out_offsets: core::array::from_fn(|i| (i + s) % 5),
+                    influence_offsets: core::array::from_fn(|i| i % 2),
+                    normals: true,
+                    tangents: true,
+                    renormalize: s % 2 == 0,
+                };
+                if let Err(e) = check(backend, &c) {
+                    panic!("special {v}, n = {n}, types {types:?}: {e}");
+                }
+            }
+        }
+    }
 }
 
 /// The proptest configuration, with `PROPTEST_CASES` read here: proptest ignores its
@@ -211,6 +492,23 @@ fn config() -> ProptestConfig {
         c.cases = n;
     }
     c
+}
+
+/// The scalar backend, the reference of every other backend, against the model.
+mod scalar {
+    use super::*;
+
+    #[test]
+    fn matches_contract_model() {
+        proptest!(config(), |(c in case())| {
+            check(Backend::Scalar, &c)?;
+        });
+    }
+
+    #[test]
+    fn non_finite_palette_entries_match_contract_model() {
+        check_non_finite_palettes(Backend::Scalar);
+    }
 }
 
 macro_rules! backend_tests {
@@ -239,36 +537,8 @@ macro_rules! backend_tests {
 
             #[test]
             fn non_finite_palette_entries_agree() {
-                if !available() {
-                    return;
-                }
-                let specials = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 0.0, -0.0, 1e38];
-                for (s, &v) in specials.iter().enumerate() {
-                    let mut palette = vec![[0.5f32; 12]; 3];
-                    palette[1][s % 12] = v;
-                    palette[2][(s * 5) % 12] = -v;
-                    for n in [1usize, 5, 17, 33] {
-                        let c = Case {
-                            n,
-                            slots: 3,
-                            offset: 1,
-                            palette: palette.clone(),
-                            joints: (0..3 * n).map(|i| (i % 3) as u16).collect(),
-                            weights: (0..3 * n as u32).map(|i| (i * 977) % 3).collect(),
-                            planes: (0..10 * (n + 1)).map(|i| i as f32 * 0.25 - 3.0).collect(),
-                            normals: true,
-                            tangents: true,
-                            renormalize: s % 2 == 0,
-                            types: (1, (s % 3) as u8),
-                        };
-                        let want = outputs(Backend::Scalar, &c);
-                        let got = outputs($backend, &c);
-                        for (w, g) in want.iter().zip(&got) {
-                            for (&a, &b) in w.iter().zip(g) {
-                                assert!(same(a, b), "{a} vs {b}");
-                            }
-                        }
-                    }
+                if available() {
+                    check_non_finite_palettes($backend);
                 }
             }
         }
