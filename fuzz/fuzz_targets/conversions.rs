@@ -35,10 +35,8 @@
 use glam::Vec3;
 use libfuzzer_sys::fuzz_target;
 use skinning::*;
-use skinning_fuzz::{
-    Bytes, FuzzJoint, FuzzWeight, assert_result, exact, exact_filled, expected_influences,
-    max_joint, same_slice,
-};
+use skinning_fuzz::model;
+use skinning_fuzz::{Bytes, FuzzJoint, FuzzWeight, assert_result, exact, exact_filled, same_slice};
 
 const FLAG_SUM_CHECKED: u16 = 1 << 0;
 const FLAG_CUSTOM_TOLERANCE: u16 = 1 << 1;
@@ -164,7 +162,7 @@ fn check_buffer<J: FuzzJoint, W: FuzzWeight>(
     let view = buf.view();
     assert_eq!((view.len(), view.slots()), (n, slots), "{what}: view");
     let jp: Vec<&[J]> = if n == 0 { vec![&[]; slots] } else { joints.chunks(n).collect() };
-    assert_eq!(view.max_joint(), max_joint(&jp), "{what}: view max_joint");
+    assert_eq!(view.max_joint(), model::max_joint(&jp), "{what}: view max_joint");
     for (k, (a, b)) in view.joint_planes().iter().zip(&jp).enumerate() {
         assert!(joints_same(a, b), "{what}: view joint plane {k}");
     }
@@ -307,7 +305,7 @@ fn run<J: FuzzJoint, W: FuzzWeight>(inp: &Input<J, W>, width: usize) {
     let wplanes: Vec<W> = (0..width).flat_map(|k| (0..n).map(move |v| inp.weight(v, k))).collect();
     let jp: Vec<&[J]> = (0..width).map(|k| &jplanes[k * n..(k + 1) * n]).collect();
     let wp: Vec<&[W]> = (0..width).map(|k| &wplanes[k * n..(k + 1) * n]).collect();
-    let influences_error = expected_influences(&jp, &wp, inp.joint_count, inp.policy);
+    let influences_error = model::influences_error(&jp, &wp, inp.joint_count, inp.policy);
 
     // deinterleave_slots, joints and weights.
     let len_error = |expected: usize, found: usize| {
@@ -384,7 +382,7 @@ fn run<J: FuzzJoint, W: FuzzWeight>(inp: &Input<J, W>, width: usize) {
             .or_else(|| {
                 let jp: Vec<&[J]> = (0..slots).map(|k| &gjp[k * n..(k + 1) * n]).collect();
                 let wp: Vec<&[W]> = (0..slots).map(|k| &gwp[k * n..(k + 1) * n]).collect();
-                expected_influences(&jp, &wp, inp.joint_count, inp.policy)
+                model::influences_error(&jp, &wp, inp.joint_count, inp.policy)
             })
     };
     assert_result("from_gltf", &gltf, &expected);

@@ -44,9 +44,9 @@
 
 use libfuzzer_sys::fuzz_target;
 use skinning::*;
+use skinning_fuzz::model::{self, CallShape, Vertices};
 use skinning_fuzz::{
-    Bytes, FuzzJoint, FuzzWeight, assert_result, exact, exact_filled, expected_influences,
-    max_joint, reference_skin, same, same_error, untouched,
+    Bytes, FuzzJoint, FuzzWeight, assert_result, exact, exact_filled, same, same_error, untouched,
 };
 
 const FLAG_SUM_CHECKED: u16 = 1 << 0;
@@ -155,9 +155,10 @@ fn run<J: FuzzJoint, W: FuzzWeight>(b: &mut Bytes<'_>) {
     let jp: Vec<&[J]> = joints.iter().map(|p| &p[..]).collect();
     let wp: Vec<&[W]> = weights.iter().map(|p| &p[..]).collect();
     let result = Influences::new(&jp, &wp, joint_count, policy);
-    assert_result("Influences::new", &result, &expected_influences(&jp, &wp, joint_count, policy));
+    let expected = model::influences_error(&jp, &wp, joint_count, policy);
+    assert_result("Influences::new", &result, &expected);
     let Ok(infl) = result else { return };
-    assert_eq!((infl.len(), infl.slots(), infl.max_joint()), (n, slots, max_joint(&jp)));
+    assert_eq!((infl.len(), infl.slots(), infl.max_joint()), (n, slots, model::max_joint(&jp)));
     assert!(infl.get(n, 0).is_none() && infl.get(0, slots).is_none());
     if n > 0 {
         let (j, w) = infl.get(n - 1, slots - 1).expect("in range");
@@ -200,45 +201,26 @@ fn run<J: FuzzJoint, W: FuzzWeight>(b: &mut Bytes<'_>) {
         return;
     }
 
-    // Why a skin call may fail: any of these, and only these.
-    let len_err = |stream, found: usize| {
-        (found != n).then_some(Error::LengthMismatch { stream, expected: n, found })
-    };
-    let mut reasons: Vec<Error> = Vec::new();
-    reasons.extend(len_err(Stream::Positions, p(0).len()));
-    reasons.extend(len_err(Stream::OutPositions, out_lens[0]));
-    if nrm_out {
-        if input.normals.is_none() {
-            reasons.push(Error::MissingInput { stream: Stream::Normals });
-        } else {
-            reasons.extend(len_err(Stream::Normals, p(3).len()));
-            reasons.extend(len_err(Stream::OutNormals, out_lens[3]));
-        }
-    }
-    if tan_out {
-        if input.tangents.is_none() {
-            reasons.push(Error::MissingInput { stream: Stream::Tangents });
-        } else {
-            reasons.extend(len_err(Stream::Tangents, p(6).len()));
-            reasons.extend(len_err(Stream::OutTangents, out_lens[6]));
-        }
-    }
-    if let Some(m) = infl.max_joint()
-        && m as usize >= palette.len()
-    {
-        reasons.push(Error::PaletteTooShort { max_joint: m, palette_len: palette.len() });
-    }
+    // Why a skin call may fail: any of these, and only these (the model, from the docs).
+    let reasons = model::skin_errors(&CallShape {
+        vertices: n,
+        max_joint: model::max_joint(&jp),
+        palette_len: palette.len(),
+        positions: p(0).len(),
+        normals: input.normals.map(|_| p(3).len()),
+        tangents: input.tangents.map(|_| p(6).len()),
+        out_positions: out_lens[0],
+        out_normals: nrm_out.then_some(out_lens[3]),
+        out_tangents: tan_out.then_some(out_lens[6]),
+    });
     let opts = SkinOptions { renormalize: has(FLAG_RENORMALIZE) };
     let expected = reasons.is_empty().then(|| {
-        reference_skin(
-            &palette,
-            &jp,
-            &wp,
-            core::array::from_fn(p),
-            nrm_out,
-            tan_out,
-            opts.renormalize,
-        )
+        let vertices = Vertices {
+            positions: [p(0), p(1), p(2)],
+            normals: nrm_out.then(|| [p(3), p(4), p(5)]),
+            tangents: tan_out.then(|| [p(6), p(7), p(8), p(9)]),
+        };
+        model::skin(&palette, &jp, &wp, &vertices, opts.renormalize).into_planes()
     });
 
     let mut first_error: Option<Error> = None;
@@ -327,14 +309,9 @@ fn run<J: FuzzJoint, W: FuzzWeight>(b: &mut Bytes<'_>) {
     }
 }
 
-/// A plane view constructor's result: `PlaneMismatch` naming the first of y, z (w)
-/// whose length differs from x's, or Ok when all agree.
+/// A plane view constructor's result: what the model says planes of these lengths give.
 fn check_planes<T: core::fmt::Debug, const N: usize>(r: &Result<T, Error>, lens: [usize; N]) {
-    let axes = ['x', 'y', 'z', 'w'];
-    let bad = (1..N).find(|&i| lens[i] != lens[0]);
-    let expected =
-        bad.map(|i| Error::PlaneMismatch { axis: axes[i], expected: lens[0], found: lens[i] });
-    assert_result("plane view", r, &expected);
+    assert_result("plane view", r, &model::plane_error(&lens));
 }
 
 fuzz_target!(|data: &[u8]| {

@@ -1,13 +1,18 @@
 //! Shared helpers of the fuzz targets: the byte reader every target decodes its input
-//! with, exactly sized buffers, bit comparisons, and reference models of what the
-//! crate documents (the arithmetic contract of the kernel, the validation order of
-//! the influence planes).
+//! with, exactly sized buffers, bit comparisons, and (in [`model`], shared with the
+//! crate's tests) the independent model of what the crate documents: the arithmetic
+//! contract of the kernel and the errors of the validating API.
 //!
 //! The input encodings are described at the top of each target; `fuzz/seeds.py`
 //! writes the same encodings, so a change to a reader here or there must be mirrored
 //! in that script.
 
-use skinning::{Error, JointIndex, JointMatrix, MAX_INFLUENCES, Stream, Weight, WeightSumPolicy};
+use skinning::{Error, JointIndex, Weight};
+
+/// The model of the documented contracts, written from the docs alone; the same file
+/// the crate's bit-exact suites (`tests/backends.rs`) check the scalar backend against.
+#[path = "../../tests/support/model.rs"]
+pub mod model;
 
 /// Reads little-endian values off the input, then zeros once it runs out (so every
 /// input decodes, and a truncated input is a valid, smaller one).
@@ -113,7 +118,7 @@ pub fn assert_result<T>(what: &str, actual: &Result<T, Error>, expected: &Option
 }
 
 /// A joint index type the fuzzer can produce.
-pub trait FuzzJoint: JointIndex + PartialEq {
+pub trait FuzzJoint: JointIndex + model::ModelJoint + PartialEq {
     /// Size in bytes of one encoded index.
     const BYTES: usize;
     /// The next index off the input.
@@ -144,7 +149,7 @@ impl FuzzJoint for u16 {
 
 /// The integer scale of a weight type: `Some(255)` / `Some(65535)` for the quantised
 /// ones, `None` for `f32`.
-pub trait FuzzWeight: Weight {
+pub trait FuzzWeight: Weight + model::ModelWeight {
     /// The quantisation maximum, if quantised.
     const MAX: Option<u64>;
     /// The next weight off the input: raw bits for `f32` when `raw`, else a byte
@@ -193,145 +198,4 @@ impl FuzzWeight for skinning::Unorm16 {
     fn sentinel() -> Self {
         Self(0xa5a5)
     }
-}
-
-/// What `Influences::new` must return, from its documentation: in the order checked,
-/// `InfluenceCount` (not 1..=8 slots), `SlotCountMismatch`, `LengthMismatch` (per slot,
-/// joints then weights, against `joints[0]`), then per vertex in slot order
-/// `JointOutOfRange`, `WeightNotFinite`, `WeightNegative`, and with `NearOne` the
-/// vertex's `ZeroWeights` and `WeightSum` (the sum accumulated in f32, slot order).
-pub fn expected_influences<J: JointIndex, W: Weight>(
-    joints: &[&[J]],
-    weights: &[&[W]],
-    joint_count: usize,
-    policy: WeightSumPolicy,
-) -> Option<Error> {
-    let slots = joints.len();
-    if slots == 0 || slots > MAX_INFLUENCES {
-        return Some(Error::InfluenceCount { found: slots });
-    }
-    if weights.len() != slots {
-        return Some(Error::SlotCountMismatch { joints: slots, weights: weights.len() });
-    }
-    let len = joints[0].len();
-    for slot in 0..slots {
-        if joints[slot].len() != len {
-            let found = joints[slot].len();
-            return Some(Error::LengthMismatch {
-                stream: Stream::Joints { slot },
-                expected: len,
-                found,
-            });
-        }
-        if weights[slot].len() != len {
-            let found = weights[slot].len();
-            return Some(Error::LengthMismatch {
-                stream: Stream::Weights { slot },
-                expected: len,
-                found,
-            });
-        }
-    }
-    for vertex in 0..len {
-        let mut sum = 0.0f32;
-        let mut all_zero = true;
-        for slot in 0..slots {
-            let j = joints[slot][vertex].index();
-            if j >= joint_count {
-                return Some(Error::JointOutOfRange { vertex, slot, joint: j as u32, joint_count });
-            }
-            let w = weights[slot][vertex].to_f32();
-            if !w.is_finite() {
-                return Some(Error::WeightNotFinite { vertex, slot, value: w });
-            }
-            if w < 0.0 {
-                return Some(Error::WeightNegative { vertex, slot, value: w });
-            }
-            all_zero &= w == 0.0;
-            sum += w;
-        }
-        if let WeightSumPolicy::NearOne { tolerance } = policy {
-            if all_zero {
-                return Some(Error::ZeroWeights { vertex });
-            }
-            // A NaN tolerance rejects.
-            let within = (sum - 1.0).abs() <= tolerance;
-            if !within {
-                return Some(Error::WeightSum { vertex, sum });
-            }
-        }
-    }
-    None
-}
-
-/// The largest joint index used, `None` without vertices (as `Influences::max_joint`).
-pub fn max_joint<J: JointIndex>(joints: &[&[J]]) -> Option<u32> {
-    joints.iter().flat_map(|p| p.iter()).map(|j| j.index() as u32).max()
-}
-
-/// The kernel's arithmetic contract, written out one vertex at a time (crate docs,
-/// "The arithmetic contract"): weights dequantised by `to_f32`; the 12 elements of
-/// `[K | t]` blended in slot order, `m = w₀·K[j₀]`, `m = m + w_k·K[j_k]`; positions
-/// `((m0·x + m1·y) + m2·z) + t`; directions without `t`; optional renormalisation
-/// `s = (a·a + b·b) + c·c`, `v / sqrt(s)` if `s > 0`; tangent w copied.
-///
-/// `inp` holds the ten input planes (positions xyz, normals xyz, tangents xyzw), each
-/// `n` long where used; the returned planes are the expected outputs, `None` where the
-/// stream is off.
-pub fn reference_skin<J: JointIndex, W: Weight>(
-    palette: &[JointMatrix],
-    joints: &[&[J]],
-    weights: &[&[W]],
-    inp: [&[f32]; 10],
-    normals: bool,
-    tangents: bool,
-    renormalize: bool,
-) -> [Option<Vec<f32>>; 10] {
-    let n = joints.first().map_or(0, |p| p.len());
-    let on = |i: usize| i < 3 || (normals && (3..6).contains(&i)) || (tangents && i >= 6);
-    let mut out: [Option<Vec<f32>>; 10] =
-        core::array::from_fn(|i| on(i).then(|| Vec::with_capacity(n)));
-    for v in 0..n {
-        let mut m = [0.0f32; 12];
-        for (k, (jp, wp)) in joints.iter().zip(weights).enumerate() {
-            let w = wp[v].to_f32();
-            let e = palette[jp[v].index()].to_array();
-            for i in 0..12 {
-                m[i] = if k == 0 { e[i] * w } else { m[i] + e[i] * w };
-            }
-        }
-        let pos = |r: usize| {
-            ((m[4 * r] * inp[0][v] + m[4 * r + 1] * inp[1][v]) + m[4 * r + 2] * inp[2][v])
-                + m[4 * r + 3]
-        };
-        let dir = |x: f32, y: f32, z: f32| {
-            let mut d = [0.0f32; 3];
-            for (r, d) in d.iter_mut().enumerate() {
-                *d = (m[4 * r] * x + m[4 * r + 1] * y) + m[4 * r + 2] * z;
-            }
-            if renormalize {
-                let s = (d[0] * d[0] + d[1] * d[1]) + d[2] * d[2];
-                if s > 0.0 {
-                    let l = s.sqrt();
-                    d = d.map(|c| c / l);
-                }
-            }
-            d
-        };
-        let mut vals = [0.0f32; 10];
-        vals[..3].copy_from_slice(&[pos(0), pos(1), pos(2)]);
-        if normals {
-            vals[3..6].copy_from_slice(&dir(inp[3][v], inp[4][v], inp[5][v]));
-        }
-        if tangents {
-            vals[6..9].copy_from_slice(&dir(inp[6][v], inp[7][v], inp[8][v]));
-            vals[9] = inp[9][v];
-        }
-        for (o, &val) in out.iter_mut().zip(&vals) {
-            if let Some(o) = o {
-                o.push(val);
-            }
-        }
-    }
-    out
 }
