@@ -141,7 +141,8 @@ pub fn skin<J: ModelJoint, W: ModelWeight>(
                 };
                 let mut acc = term(0);
                 for k in 1..joints.len() {
-                    acc = acc + term(k);
+                    // m = m + w_k·K[j_k]: the product rounded, then the sum.
+                    acc += term(k);
                 }
                 *e = acc;
             }
