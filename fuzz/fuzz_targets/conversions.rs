@@ -526,7 +526,8 @@ fn vectors(inp_vectors: &[[f32; 4]], p: Perturb) {
     // Owned buffers keep their planes in one allocation: a clone is equal, and its
     // views have the buffer's length in every plane.
     let copy = buf.clone();
-    assert!(copy == buf && copy.planes().planes().iter().all(|p| p.len() == m));
+    assert_eq!(bits3(&copy.to_interleaved()), bits3(&buf.to_interleaved()), "clone");
+    assert!(copy.planes().planes().iter().all(|p| p.len() == m));
 
     let v4: Box<[[f32; 4]]> = exact(inp_vectors.iter().copied());
     let buf = Vec4Buffer::from_interleaved(&v4);

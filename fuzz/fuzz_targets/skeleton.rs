@@ -214,6 +214,11 @@ struct Input {
 fn decode(b: &mut Bytes<'_>) -> Input {
     let mode = b.u8();
     let n = if mode & 1 != 0 { (b.u24() % 70_001) as usize } else { usize::from(b.u8() % 33) };
+    // The unoptimised build CI fuzzes for 60 s spends up to two minutes on one valid
+    // skeleton of tens of thousands of joints (a libFuzzer timeout, not a finding): there,
+    // valid sizes above 4,096 are folded below it. Sizes past `MAX_JOINTS`, rejected up
+    // front, stay; optimised builds (the long runs) keep the whole range.
+    let n = if cfg!(debug_assertions) && n > 4_096 && n <= MAX_JOINTS { n % 4_096 } else { n };
     let codes: Vec<(u8, u16)> = (0..b.u8() % 17).map(|_| (b.u8() % 5, b.u16())).collect();
     let parents = exact((0..n).map(|i| {
         let (tag, value) = if codes.is_empty() { (2, 0) } else { codes[i % codes.len()] };
