@@ -28,6 +28,8 @@ use skinning::Backend;
 mod ozz {
     use std::ffi::{CStr, c_char};
 
+    // SAFETY: these declarations match the `extern "C"` definitions in `shim.cc`
+    // (same names, argument types and order); build.rs compiles that file into this binary.
     unsafe extern "C" {
         fn ozz_skin(
             vertex_count: i32,
