@@ -44,15 +44,19 @@
 //! code does not preserve. With validated influences a
 //! NaN can only come from a non-finite palette entry.
 //!
-//! Tails: the last partial block is copied into a zeroed stack block, run through the
-//! same block body, and the valid lanes are copied back, so every vertex goes through
-//! the same arithmetic on every backend (no scalar tail loop with another order).
+//! Tails: the last `n mod LANES` vertices run through the one-lane (scalar) instance of
+//! this same kernel for the same slot count and streams. That is the contract's
+//! arithmetic in the contract's order, so the tail's bits are the block's bits (the
+//! property suites run every vertex count 0–49 on every backend). A SIMD instance then
+//! holds one copy of the block body instead of two (a padded stack block was the other
+//! copy), which cut the library's release build by 31 % (ARCHITECTURE.md, measured
+//! alternatives).
 //!
 //! This module is safe code: it never uses `unsafe`, and it indexes the palette with
 //! bounds-checked indexing (joint ranges were validated up front, so the checks never
 //! fail; they cost one predicted branch per influence).
 
-use crate::lanes::{Gather, MAX_LANES, Simd};
+use crate::lanes::{Gather, Simd};
 use crate::palette::JointMatrix;
 use crate::streams::{JointIndex, MAX_INFLUENCES, Weight};
 
@@ -113,6 +117,35 @@ impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
     }
 }
 
+impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
+    /// The same job for vertices `from..len` only (`from ≤ len`).
+    pub(crate) fn suffix(&mut self, from: usize) -> Job<'_, J, W> {
+        fn cut(from: usize) -> impl Fn(&[f32]) -> &[f32] {
+            move |p| &p[from.min(p.len())..]
+        }
+        let [a, b, c] = &mut self.out_pos;
+        Job {
+            palette: self.palette,
+            joints: self.joints.map(|p| &p[from.min(p.len())..]),
+            weights: self.weights.map(|p| &p[from.min(p.len())..]),
+            slots: self.slots,
+            len: self.len - from,
+            renormalize: self.renormalize,
+            pos: self.pos.map(cut(from)),
+            nrm: self.nrm.map(|p| p.map(cut(from))),
+            tan: self.tan.map(|p| p.map(cut(from))),
+            out_pos: [&mut a[from..], &mut b[from..], &mut c[from..]],
+            out_nrm: self
+                .out_nrm
+                .as_mut()
+                .map(|[a, b, c]| [&mut a[from..], &mut b[from..], &mut c[from..]]),
+            out_tan: self.out_tan.as_mut().map(|[a, b, c, d]| {
+                [&mut a[from..], &mut b[from..], &mut c[from..], &mut d[from..]]
+            }),
+        }
+    }
+}
+
 /// A backend's monomorphised entry point: `call::<…, K, N, T>` runs the kernel for K
 /// slots with normals (N) and tangents (T) fixed at compile time. Renormalisation is one
 /// predicted branch per block, not a type parameter: it halves the instances compiled.
@@ -159,7 +192,7 @@ struct Io<'s, 'a> {
     _a: core::marker::PhantomData<&'a ()>,
 }
 
-/// The whole kernel: full blocks in place, then the padded tail.
+/// The whole kernel: full blocks in place, then the partial block through `tail`.
 #[inline(always)]
 pub(crate) fn run<
     S: Simd,
@@ -171,6 +204,7 @@ pub(crate) fn run<
 >(
     s: S,
     job: &mut Job<'_, J, W>,
+    tail: impl FnOnce(&mut Job<'_, J, W>),
 ) {
     let l = S::LANES;
     let n = job.len;
@@ -238,48 +272,12 @@ pub(crate) fn run<
             block::<S, J, W, K, N, T>(s, palette, &j, &w, &mut io, renormalize);
             at += l;
         }
-        if full < n {
-            let rem = n - full;
-            let r = full..n;
-            // Zero padding: joint 0 exists (n > 0 means the palette is non-empty) and
-            // weight 0 keeps padded lanes finite; their results are discarded.
-            let mut jb = [[J::default(); MAX_LANES]; K];
-            let mut wb = [[W::default(); MAX_LANES]; K];
-            for k in 0..K {
-                jb[k][..rem].copy_from_slice(&joints[k][r.clone()]);
-                wb[k][..rem].copy_from_slice(&weights[k][r.clone()]);
-            }
-            let mut inp = [[0f32; MAX_LANES]; 10];
-            let mut out = [[0f32; MAX_LANES]; 10];
-            let srcs: [&[f32]; 10] = [px, py, pz, nx, ny, nz, tx, ty, tz, tw];
-            for (d, src) in inp.iter_mut().zip(srcs) {
-                if !src.is_empty() {
-                    d[..rem].copy_from_slice(&src[r.clone()]);
-                }
-            }
-            {
-                let [ip0, ip1, ip2, in0, in1, in2, it0, it1, it2, it3] = &inp;
-                let [o0, o1, o2, o3, o4, o5, o6, o7, o8, o9] = &mut out;
-                let mut io = Io {
-                    pos: [ip0, ip1, ip2],
-                    nrm: [in0, in1, in2],
-                    tan: [it0, it1, it2, it3],
-                    out_pos: [o0, o1, o2],
-                    out_nrm: [o3, o4, o5],
-                    out_tan: [o6, o7, o8, o9],
-                    _a: core::marker::PhantomData,
-                };
-                let j: [&[J]; K] = core::array::from_fn(|k| &jb[k][..]);
-                let w: [&[W]; K] = core::array::from_fn(|k| &wb[k][..]);
-                block::<S, J, W, K, N, T>(s, palette, &j, &w, &mut io, renormalize);
-            }
-            let dsts: [&mut [f32]; 10] = [opx, opy, opz, onx, ony, onz, otx, oty, otz, otw];
-            for (d, src) in dsts.into_iter().zip(&out) {
-                if !d.is_empty() {
-                    d[r.clone()].copy_from_slice(&src[..rem]);
-                }
-            }
-        }
+    }
+    // The last partial block runs through `tail`: the one-lane backend for every SIMD
+    // backend (it computes the same bits, by the contract), nothing for the one-lane
+    // backend itself (it has no partial block).
+    if full < n {
+        tail(&mut job.suffix(full));
     }
 }
 

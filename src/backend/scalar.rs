@@ -23,7 +23,8 @@ impl Entry for Scalar {
         self,
         job: &mut Job<'_, J, W>,
     ) {
-        kernel::run::<Self, J, W, K, N, T>(self, job);
+        // One lane: no partial block, so no tail.
+        kernel::run::<Self, J, W, K, N, T>(self, job, |_| {});
     }
 }
 

@@ -61,7 +61,10 @@ macro_rules! token_entry {
             s: $token,
             job: &mut Job<'_, J, W>,
         ) {
-            crate::kernel::run::<$token, J, W, K, N, T>(s, job);
+            crate::kernel::run::<$token, J, W, K, N, T>(s, job, |tail| {
+                use crate::kernel::Entry as _;
+                crate::backend::scalar::Scalar.call::<J, W, K, N, T>(tail)
+            });
         }
     };
 }
