@@ -457,7 +457,10 @@ fn check_non_finite_palettes(backend: Backend) {
         let mut entries = vec![[0.5f32; 12]; 3];
         entries[1][s % 12] = v;
         entries[2][(s * 5) % 12] = -v;
-        for n in [1usize, 5, 17, 33] {
+        // Under miri (interpreted) two sizes: both have full SSE2 and AVX2 blocks and a
+        // tail.
+        let sizes: &[usize] = if cfg!(miri) { &[5, 17] } else { &[1, 5, 17, 33] };
+        for &n in sizes {
             for types in [(1, (s % 3) as u8), (0, ((s + 1) % 3) as u8)] {
                 let c = Case {
                     n,
