@@ -1083,3 +1083,23 @@ fn influence_buffer_view_matches_a_fresh_validation() {
         assert_eq!(u32::from(w[v].0) + u32::from(w[3 + v].0), 65535, "vertex {v}");
     }
 }
+
+/// Step 1 of the arithmetic contract: a quantised weight is `q / 255` or `q / 65535`,
+/// one correctly rounded division, for every value either type can hold. (Any cheaper
+/// formula for `Weight::to_f32` must pass this; `q·2^−b + q·c` does, a single multiply
+/// by `1/MAX` does not, see ARCHITECTURE.md's measured alternatives.)
+#[test]
+fn dequantisation_equals_the_division() {
+    for q in 0..=u8::MAX {
+        let want = f32::from(q) / 255.0;
+        let got = Unorm8(q).to_f32();
+        assert_eq!(got.to_bits(), want.to_bits(), "Unorm8({q}): {got:e} vs {want:e}");
+    }
+    for q in 0..=u16::MAX {
+        let want = f32::from(q) / 65535.0;
+        let got = Unorm16(q).to_f32();
+        assert_eq!(got.to_bits(), want.to_bits(), "Unorm16({q}): {got:e} vs {want:e}");
+    }
+    assert_eq!(Unorm8(255).to_f32(), 1.0);
+    assert_eq!(Unorm16(65535).to_f32(), 1.0);
+}
