@@ -60,10 +60,11 @@ fn entry<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>
     s: Neon,
     job: &mut Job<'_, J, W>,
 ) {
-    crate::kernel::run::<Neon, J, W, K, N, T>(s, job, |tail| {
-        use crate::kernel::Entry as _;
-        crate::backend::scalar::Scalar.call::<J, W, K, N, T>(tail)
-    });
+    crate::kernel::run::<Neon, J, W, K, N, T>(
+        s,
+        job,
+        crate::backend::scalar::tail::<J, W, K, N, T>,
+    );
 }
 
 /// 4×4 transpose of `[a, b, c, d]` (rows) into columns. Takes the token as proof of

@@ -18,6 +18,14 @@ impl Scalar {
     }
 }
 
+/// The partial last block of a SIMD backend's job: this backend's instance for the
+/// same slot count and streams, which computes the same bits (the contract).
+pub(crate) fn tail<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
+    job: &mut Job<'_, J, W>,
+) {
+    Scalar.call::<J, W, K, N, T>(job);
+}
+
 impl Entry for Scalar {
     fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
         self,

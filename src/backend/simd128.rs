@@ -58,10 +58,11 @@ fn entry<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>
     s: Simd128,
     job: &mut Job<'_, J, W>,
 ) {
-    crate::kernel::run::<Simd128, J, W, K, N, T>(s, job, |tail| {
-        use crate::kernel::Entry as _;
-        crate::backend::scalar::Scalar.call::<J, W, K, N, T>(tail)
-    });
+    crate::kernel::run::<Simd128, J, W, K, N, T>(
+        s,
+        job,
+        crate::backend::scalar::tail::<J, W, K, N, T>,
+    );
 }
 
 /// 4×4 transpose of `[a, b, c, d]` (rows) into columns. Shuffles only move bits.

@@ -61,10 +61,11 @@ macro_rules! token_entry {
             s: $token,
             job: &mut Job<'_, J, W>,
         ) {
-            crate::kernel::run::<$token, J, W, K, N, T>(s, job, |tail| {
-                use crate::kernel::Entry as _;
-                crate::backend::scalar::Scalar.call::<J, W, K, N, T>(tail)
-            });
+            crate::kernel::run::<$token, J, W, K, N, T>(
+                s,
+                job,
+                crate::backend::scalar::tail::<J, W, K, N, T>,
+            );
         }
     };
 }
