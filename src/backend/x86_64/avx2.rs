@@ -112,7 +112,12 @@ impl Simd for Avx2 {
         // SAFETY: `Gather` guarantees the offset addresses a whole 48-byte entry inside
         // the palette (16-byte aligned); the token proves AVX.
         unsafe {
-            let m = g.palette().as_ptr().cast::<u8>().add(g.offset(k, i)).cast::<f32>();
+            let m = g
+                .palette()
+                .as_ptr()
+                .cast::<u8>()
+                .add(super::scalar_offset::<K>(g.offset(k, i)))
+                .cast::<f32>();
             (_mm256_loadu_ps(m), _mm_load_ps(m.add(8)))
         }
     }

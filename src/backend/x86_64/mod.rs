@@ -26,6 +26,28 @@ macro_rules! has_feature {
 }
 pub(crate) use has_feature;
 
+/// A palette offset, kept in a general-purpose register when the block has one slot.
+///
+/// With one slot, LLVM's SLP vectoriser computes a block's `LANES` offsets with vector
+/// multiplies (`vpmovzxwd`, `vpmulld`) and extracts each one (`vpextrd`), which puts
+/// about a dozen operations on the vector units the transpose needs and lengthens every
+/// palette load's dependency chain. An empty `asm!` block the optimiser cannot see into
+/// keeps each offset on the integer units (`movzx`, `shl`, `lea`), as LLVM already does
+/// with two or more slots, where the barrier measured slower (ARCHITECTURE.md, measured
+/// alternatives). The value is unchanged.
+#[inline(always)]
+pub(crate) fn scalar_offset<const K: usize>(mut offset: usize) -> usize {
+    if K == 1 {
+        // SAFETY: an empty instruction sequence that reads and writes only `offset`'s
+        // register; miri (which cannot run `asm!`) gets the same value without it.
+        #[cfg(not(miri))]
+        unsafe {
+            core::arch::asm!("/* {0} */", inout(reg) offset, options(pure, nomem, nostack, preserves_flags));
+        }
+    }
+    offset
+}
+
 /// Implements [`crate::kernel::Entry`] and the `new`/`skin` shape for a token whose
 /// kernel entry point is `$entry` (a `#[target_feature]` function).
 macro_rules! token_entry {
