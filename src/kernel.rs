@@ -56,7 +56,7 @@
 //! bounds-checked indexing (joint ranges were validated up front, so the checks never
 //! fail; they cost one predicted branch per influence).
 
-use crate::lanes::{Gather, Simd};
+use crate::lanes::{Gather, MAX_LANES, Simd};
 use crate::palette::JointMatrix;
 use crate::streams::{JointIndex, MAX_INFLUENCES, Weight};
 
@@ -297,8 +297,19 @@ fn block<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const
     let Some(g) = Gather::<S, J, K>::new(palette, joints) else { return };
     let mut wb = [S::Wts::default(); K];
     for (d, w) in wb.iter_mut().zip(weights) {
-        for (d, w) in d.as_mut().iter_mut().zip(&w[..l]) {
-            *d = w.to_f32();
+        if W::QUANTUM_MAX == 0 {
+            for (d, w) in d.as_mut().iter_mut().zip(&w[..l]) {
+                *d = w.to_f32();
+            }
+        } else {
+            // `q as f32 / MAX` as one vector conversion and one vector division per
+            // slot (LLVM left `to_f32` per lane as scalar `cvtsi2ss` + `divss`).
+            let mut q = [0i32; MAX_LANES];
+            for (q, w) in q.iter_mut().zip(&w[..l]) {
+                *q = w.quantum();
+            }
+            let max = s.load(&[W::QUANTUM_MAX as f32; MAX_LANES]);
+            s.store(s.div(s.convert_i32(&q), max), d.as_mut());
         }
     }
     let c = s.transpose(

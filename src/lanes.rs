@@ -51,6 +51,16 @@ pub(crate) trait Simd: Copy {
     fn load(self, src: &[f32]) -> Self::F;
     /// `LANES` floats to the front of `dst` (any alignment).
     fn store(self, v: Self::F, dst: &mut [f32]);
+    /// The first `LANES` integers of `q` as floats (exact: every `q` is below 2^24).
+    /// The default converts each and loads the result; backends may override it.
+    #[inline(always)]
+    fn convert_i32(self, q: &[i32]) -> Self::F {
+        let mut f = [0.0f32; MAX_LANES];
+        for (f, &q) in f.iter_mut().zip(&q[..Self::LANES]) {
+            *f = q as f32;
+        }
+        self.load(&f)
+    }
     /// Lane-wise `a + b`.
     fn add(self, a: Self::F, b: Self::F) -> Self::F;
     /// Lane-wise `a · b`.

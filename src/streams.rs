@@ -630,6 +630,14 @@ pub trait Weight: bytemuck::Pod + Default + core::fmt::Debug + sealed::Sealed {
     /// The weight as `f32`.
     fn to_f32(self) -> f32;
 
+    /// For quantised types the divisor of `q / MAX` (255 or 65535); 0 for `f32`.
+    #[doc(hidden)]
+    const QUANTUM_MAX: u32;
+
+    /// For quantised types the stored integer `q`; 0 for `f32`.
+    #[doc(hidden)]
+    fn quantum(self) -> i32;
+
     /// Rescales one vertex's weights so they sum to one: exactly `MAX` for quantised
     /// types, within rounding for `f32`. An all-zero vertex becomes `[1, 0, …]`.
     /// Weights must already be finite and non-negative.
@@ -641,6 +649,13 @@ impl Weight for f32 {
     #[inline(always)]
     fn to_f32(self) -> f32 {
         self
+    }
+
+    const QUANTUM_MAX: u32 = 0;
+
+    #[inline(always)]
+    fn quantum(self) -> i32 {
+        0
     }
 
     fn normalize_vertex(ws: &mut [Self]) {
@@ -671,6 +686,13 @@ macro_rules! unorm_weight {
             #[inline(always)]
             fn to_f32(self) -> f32 {
                 self.0 as f32 / $max as f32
+            }
+
+            const QUANTUM_MAX: u32 = $max;
+
+            #[inline(always)]
+            fn quantum(self) -> i32 {
+                i32::from(self.0)
             }
 
             fn normalize_vertex(ws: &mut [Self]) {
