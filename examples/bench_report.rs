@@ -224,15 +224,34 @@ fn goals(results: &[Results]) -> String {
             );
         }
     }
-    if let (Some(f), Some(q)) =
-        (find(1_000_000, 4, Streams::Pn, false), find(1_000_000, 4, Streams::Pn, true))
-        && let (Some((_, bf)), Some((_, bq))) = (f.best_backend(), q.best_backend())
-    {
-        row(
-            "1M, K=4, P+N: u8 joints + u16n weights faster than u16 + f32".into(),
-            format!("{bq:.0} vs {bf:.0} M/s"),
-            bq > bf,
-        );
+    // The same backend on page-aligned planes against the crate's staggered buffers.
+    for n in [10_000usize, 100_000, 1_000_000] {
+        let b = Backend::detect();
+        if let Some(r) = find(n, 4, Streams::Pn, false)
+            && let (Some(st), Some(al)) =
+                (r.median(Engine::Crate(b)), r.median(Engine::PageAligned(b)))
+        {
+            row(
+                format!("{}, K=4, P+N: page-aligned planes ≥ 0.95× staggered", thousands(n)),
+                format!("{} {al:.0} vs {st:.0} M/s = {:.2}×", b.name(), al / st),
+                al / st >= 0.95,
+            );
+        }
+    }
+    // Quantised influences move fewer bytes: at least level in cache, ahead out of it.
+    for (n, need) in [(10_000usize, 1.0), (1_000_000, 1.15)] {
+        if let (Some(f), Some(q)) = (find(n, 4, Streams::Pn, false), find(n, 4, Streams::Pn, true))
+            && let (Some((_, bf)), Some((_, bq))) = (f.best_backend(), q.best_backend())
+        {
+            row(
+                format!(
+                    "{}, K=4, P+N: u8 joints + u16n weights ≥ {need:.2}× u16 + f32",
+                    thousands(n)
+                ),
+                format!("{bq:.0} vs {bf:.0} M/s = {:.2}×", bq / bf),
+                bq / bf >= need,
+            );
+        }
     }
     // Against ozz-animation-rs measured in this run (the C++ ozz: benches/ozz-cpp).
     if let Some(ozz) = ozz_rs() {

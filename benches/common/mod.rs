@@ -16,7 +16,8 @@
 use glam::{Affine3A, Mat4, Quat, Vec3, Vec4};
 use skinning::{
     Backend, InfluenceBuffer, JointIndex, JointMatrix, SkinInput, SkinOptions, SkinOutput, Unorm16,
-    Vec3Buffer, Vec4Buffer, Weight, WeightSumPolicy,
+    Vec3Buffer, Vec3Planes, Vec3PlanesMut, Vec4Buffer, Vec4Planes, Vec4PlanesMut, Weight,
+    WeightSumPolicy,
 };
 
 /// xorshift64: small, fixed-seed, the same sequence everywhere.
@@ -81,6 +82,8 @@ pub struct Scene<J, W> {
     pub tan: Vec4Buffer,
     pub influences: InfluenceBuffer<J, W>,
     pub palette: Vec<JointMatrix>,
+    /// The same positions, normals and tangents in page-aligned planes.
+    pub paged: PagePlanes,
     /// The glam baseline's inputs: AoS vertices, (joint, weight) pairs per vertex and
     /// the palette as `Mat4`.
     pub aos_pos: Vec<Vec3>,
@@ -173,9 +176,17 @@ fn build<J: JointIndex, W: Weight>(
         pos: aos_pos.iter().map(|p| glam_ozz::Vec3::from_array(p.to_array())).collect(),
         nrm: aos_nrm.iter().map(|p| glam_ozz::Vec3::from_array(p.to_array())).collect(),
     };
+    let mut paged = PagePlanes::zeroed(PAGE_PLANES, n);
+    for (v, ((p, q), t)) in aos_pos.iter().zip(&aos_nrm).zip(&aos_tan).enumerate() {
+        let values = [p.x, p.y, p.z, q.x, q.y, q.z, t.x, t.y, t.z, t.w];
+        for (plane, value) in values.into_iter().enumerate() {
+            paged.plane_mut(plane)[v] = value;
+        }
+    }
     Scene {
         n,
         slots,
+        paged,
         pos: Vec3Buffer::from_vec3(&aos_pos),
         nrm: Vec3Buffer::from_vec3(&aos_nrm),
         tan: Vec4Buffer::from_interleaved(
@@ -195,8 +206,62 @@ fn build<J: JointIndex, W: Weight>(
     }
 }
 
+/// Vertex planes laid out the way separate large allocations often are: every plane at
+/// the same offset within a 4 KiB page (here offset 0: one allocation, planes a multiple
+/// of 4 KiB apart). The crate's own buffers stagger their planes instead; this is the
+/// layout a user who brings page-aligned planes gets (ARCHITECTURE.md, "Memory layout
+/// sensitivity").
+pub struct PagePlanes {
+    buf: Vec<f32>,
+    start: usize,
+    stride: usize,
+    n: usize,
+}
+
+impl PagePlanes {
+    /// `planes` planes of `n` floats each, zeroed.
+    pub fn zeroed(planes: usize, n: usize) -> Self {
+        let page = 1024; // floats
+        let stride = n.div_ceil(page).max(1) * page;
+        let buf = vec![0.0f32; planes * stride + page];
+        let misalign = (buf.as_ptr() as usize / 4) % page;
+        let start = (page - misalign) % page;
+        PagePlanes { buf, start, stride, n }
+    }
+
+    fn range(&self, p: usize) -> std::ops::Range<usize> {
+        let at = self.start + p * self.stride;
+        at..at + self.n
+    }
+
+    pub fn plane(&self, p: usize) -> &[f32] {
+        &self.buf[self.range(p)]
+    }
+
+    pub fn plane_mut(&mut self, p: usize) -> &mut [f32] {
+        let r = self.range(p);
+        &mut self.buf[r]
+    }
+
+    /// All ten planes of a [`PAGE_PLANES`] buffer, mutably.
+    pub fn planes_mut(&mut self) -> [&mut [f32]; PAGE_PLANES] {
+        let n = self.n;
+        let planes: Vec<&mut [f32]> = self.buf[self.start..]
+            .chunks_mut(self.stride)
+            .take(PAGE_PLANES)
+            .map(|c| &mut c[..n])
+            .collect();
+        planes.try_into().expect("the buffer holds PAGE_PLANES planes")
+    }
+}
+
+/// Planes of a [`PagePlanes`] with positions in 0–2, normals in 3–5, tangents in 6–9.
+pub const PAGE_PLANES: usize = 10;
+
 /// Output buffers for one engine (SoA for the crate and `bandwidth`, AoS for glam).
 pub struct Outputs {
+    /// Outputs of [`Engine::PageAligned`]: planes as in [`Scene::paged`].
+    pub paged: PagePlanes,
     pub pos: Vec3Buffer,
     pub nrm: Vec3Buffer,
     pub tan: Vec4Buffer,
@@ -212,6 +277,7 @@ pub struct Outputs {
 impl Outputs {
     pub fn new(n: usize) -> Self {
         Outputs {
+            paged: PagePlanes::zeroed(PAGE_PLANES, n),
             pos: Vec3Buffer::zeroed(n),
             nrm: Vec3Buffer::zeroed(n),
             tan: Vec4Buffer::zeroed(n),
@@ -231,6 +297,10 @@ impl Outputs {
 pub enum Engine {
     /// One of this crate's backends.
     Crate(Backend),
+    /// One of this crate's backends with every vertex plane, input and output, at the
+    /// same offset within a 4 KiB page ([`PagePlanes`]) instead of the crate's
+    /// staggered buffers.
+    PageAligned(Backend),
     /// The per-vertex loop a Rust user would write with glam.
     NaiveGlam,
     /// The memory-traffic bound: the same bytes read and written, no arithmetic.
@@ -245,6 +315,12 @@ impl Engine {
     pub fn name(self) -> &'static str {
         match self {
             Engine::Crate(b) => b.name(),
+            Engine::PageAligned(b) => match b {
+                Backend::Avx512 => "avx512 (page-aligned planes)",
+                Backend::Avx2 => "avx2 (page-aligned planes)",
+                Backend::Sse2 => "sse2 (page-aligned planes)",
+                _ => "scalar (page-aligned planes)",
+            },
             Engine::NaiveGlam => "naive_glam",
             Engine::Bandwidth => "bandwidth",
             #[cfg(skinning_ozz_rs)]
@@ -255,7 +331,7 @@ impl Engine {
     /// Whether the engine runs the quantised scenes (u8 joints, u16n weights): the
     /// crate's backends and `bandwidth`; the f32-only baselines do not.
     pub fn takes_quantised(self) -> bool {
-        matches!(self, Engine::Crate(_) | Engine::Bandwidth)
+        matches!(self, Engine::Crate(_) | Engine::PageAligned(_) | Engine::Bandwidth)
     }
 
     /// Whether the engine runs `streams` (ozz_rs: not tangents).
@@ -270,11 +346,13 @@ impl Engine {
         }
     }
 
-    /// Every backend this machine runs, then the baselines (`ozz_rs` when built in).
+    /// Every backend this machine runs, the detected one again on page-aligned planes,
+    /// then the baselines (`ozz_rs` when built in).
     pub fn all() -> Vec<Engine> {
         Backend::available()
             .map(Engine::Crate)
             .chain([
+                Engine::PageAligned(Backend::detect()),
                 Engine::NaiveGlam,
                 #[cfg(skinning_ozz_rs)]
                 Engine::OzzRs,
@@ -289,6 +367,7 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
     pub fn run(&self, engine: Engine, streams: Streams, out: &mut Outputs) {
         match engine {
             Engine::Crate(b) => self.skin(b, streams, out),
+            Engine::PageAligned(b) => self.skin_paged(b, streams, out),
             Engine::NaiveGlam => self.naive_glam(streams, out),
             Engine::Bandwidth => self.bandwidth(streams, out),
             #[cfg(skinning_ozz_rs)]
@@ -329,6 +408,31 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
         if streams.tangents() {
             input = input.with_tangents(self.tan.planes());
             output = output.with_tangents(out.tan.planes_mut());
+        }
+        b.skin(&self.palette, &self.influences.view(), &input, &mut output, SkinOptions::default())
+            .expect("benchmark inputs are valid");
+    }
+
+    /// [`Scene::skin`] from and to page-aligned planes ([`PagePlanes`]).
+    pub fn skin_paged(&self, b: Backend, streams: Streams, out: &mut Outputs) {
+        let p = &self.paged;
+        let v3 = |at: usize| Vec3Planes::new(p.plane(at), p.plane(at + 1), p.plane(at + 2));
+        let planes = "page-aligned planes have n floats";
+        let mut input = SkinInput::new(v3(0).expect(planes));
+        if streams.normals() {
+            input = input.with_normals(v3(3).expect(planes));
+        }
+        if streams.tangents() {
+            let t = Vec4Planes::new(p.plane(6), p.plane(7), p.plane(8), p.plane(9));
+            input = input.with_tangents(t.expect(planes));
+        }
+        let [ox, oy, oz, nx, ny, nz, tx, ty, tz, tw] = out.paged.planes_mut();
+        let mut output = SkinOutput::new(Vec3PlanesMut::new(ox, oy, oz).expect(planes));
+        if streams.normals() {
+            output = output.with_normals(Vec3PlanesMut::new(nx, ny, nz).expect(planes));
+        }
+        if streams.tangents() {
+            output = output.with_tangents(Vec4PlanesMut::new(tx, ty, tz, tw).expect(planes));
         }
         b.skin(&self.palette, &self.influences.view(), &input, &mut output, SkinOptions::default())
             .expect("benchmark inputs are valid");
@@ -396,6 +500,20 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
                             .iter()
                             .all(|(a, b)| bits_eq(a, b));
                     assert!(eq, "{name} tangents differ from scalar");
+                }
+            }
+            Engine::PageAligned(_) => {
+                let (g, w) = (&got.paged, &want);
+                let mut planes = vec![(0, w.pos.x()), (1, w.pos.y()), (2, w.pos.z())];
+                if streams.normals() {
+                    planes.extend([(3, w.nrm.x()), (4, w.nrm.y()), (5, w.nrm.z())]);
+                }
+                if streams.tangents() {
+                    let t = &w.tan;
+                    planes.extend([(6, t.x()), (7, t.y()), (8, t.z()), (9, t.w())]);
+                }
+                for (p, want) in planes {
+                    assert!(bits_eq(g.plane(p), want), "{name}: plane {p} differs from scalar");
                 }
             }
             Engine::NaiveGlam => {
