@@ -29,7 +29,10 @@
 //!    `m_e = w_0·K[j_0]_e`, then for `k = 1 … K−1` in slot order
 //!    `m_e = m_e + w_k·K[j_k]_e`. Every slot takes part, zero weights included (so a
 //!    non-finite palette entry reached with weight 0 still yields NaN, on every
-//!    backend alike).
+//!    backend alike). With one slot, a block whose weights are all exactly 1 (every
+//!    normalised one-slot vertex) skips the multiply: `1·x` is `x` for every float, so
+//!    the bits are these (only a NaN's payload could differ, which the contract leaves
+//!    open, below).
 //! 3. **Positions**: `p'_r = ((m_r0·x + m_r1·y) + m_r2·z) + m_r3` for rows `r = 0, 1, 2`.
 //! 4. **Normals and tangent xyz**: `n'_r = (m_r0·nx + m_r1·ny) + m_r2·nz`.
 //! 5. **Renormalisation** (if asked): `s = (n'_0·n'_0 + n'_1·n'_1) + n'_2·n'_2`; if
@@ -312,18 +315,27 @@ fn block<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const
             s.store(s.div(s.convert_i32(&q), max), d.as_mut());
         }
     }
-    let c = s.transpose(
-        #[inline(always)]
-        |i| {
-            let mut acc = s.mat_scale(s.gather(&g, 0, i), wb[0].as_ref()[i]);
-            // Slot order is the contract's summation order; `k` indexes two arrays.
-            #[allow(clippy::needless_range_loop)]
-            for k in 1..K {
-                acc = s.mat_add(acc, s.mat_scale(s.gather(&g, k, i), wb[k].as_ref()[i]));
-            }
-            acc
-        },
-    );
+    // One slot whose weights are all exactly 1 (every normalised one-slot vertex):
+    // `1·x == x` for every float, so skipping the scale gives the contract's bits.
+    let c = if K == 1 && wb[0].as_ref().iter().all(|&w| w == 1.0) {
+        s.transpose(
+            #[inline(always)]
+            |i| s.gather(&g, 0, i),
+        )
+    } else {
+        s.transpose(
+            #[inline(always)]
+            |i| {
+                let mut acc = s.mat_scale(s.gather(&g, 0, i), wb[0].as_ref()[i]);
+                // Slot order is the contract's summation order; `k` indexes two arrays.
+                #[allow(clippy::needless_range_loop)]
+                for k in 1..K {
+                    acc = s.mat_add(acc, s.mat_scale(s.gather(&g, k, i), wb[k].as_ref()[i]));
+                }
+                acc
+            },
+        )
+    };
 
     let (x, y, z) = (s.load(io.pos[0]), s.load(io.pos[1]), s.load(io.pos[2]));
     for r in 0..3 {

@@ -57,6 +57,10 @@ struct Case {
     normals: bool,
     tangents: bool,
     renormalize: bool,
+    /// Slot 0's weights all exactly one (as normalised one-slot vertices are), except at
+    /// this vertex (none when it is `n` or beyond): reaches the one-slot kernel's
+    /// unit-weight blocks and, around the exception, the ordinary ones beside them.
+    unit_slot0: Option<usize>,
 }
 
 /// A float of one of the [`value`] classes, from integers: `class` picks the class,
@@ -172,7 +176,7 @@ fn case() -> impl Strategy<Value = Case> {
                     proptest::array::uniform10(0..max_offset),
                     proptest::array::uniform16(0..max_offset),
                 ),
-                any::<(bool, bool, bool)>(),
+                (any::<(bool, bool, bool)>(), proptest::option::of(0..n + 8)),
             )
         })
         .prop_map(|((types, n, slots), palette, joints, weights, values, offsets, flags)| Case {
@@ -186,9 +190,10 @@ fn case() -> impl Strategy<Value = Case> {
             in_offsets: offsets.0,
             out_offsets: offsets.1,
             influence_offsets: offsets.2,
-            normals: flags.0,
-            tangents: flags.1,
-            renormalize: flags.2,
+            normals: flags.0.0,
+            tangents: flags.0.1,
+            renormalize: flags.0.2,
+            unit_slot0: flags.1,
         })
 }
 
@@ -242,10 +247,13 @@ impl TestJoint for u16 {
 trait TestWeight: Weight + model::ModelWeight {
     /// Stands before a plane's start.
     const FILLER: Self;
+    /// Exactly one: `1.0`, or `MAX` for the quantised types.
+    const ONE: Self;
     fn from_raw(r: u32) -> Self;
 }
 impl TestWeight for f32 {
     const FILLER: Self = f32::NAN;
+    const ONE: Self = 1.0;
     fn from_raw(r: u32) -> Self {
         // Non-negative and finite: a mix of ordinary weights and extreme ones.
         let v = f32::from_bits(r & 0x7fff_ffff);
@@ -254,12 +262,14 @@ impl TestWeight for f32 {
 }
 impl TestWeight for Unorm8 {
     const FILLER: Self = Unorm8(u8::MAX);
+    const ONE: Self = Unorm8(u8::MAX);
     fn from_raw(r: u32) -> Self {
         Unorm8(r as u8)
     }
 }
 impl TestWeight for Unorm16 {
     const FILLER: Self = Unorm16(u16::MAX);
+    const ONE: Self = Unorm16(u16::MAX);
     fn from_raw(r: u32) -> Self {
         Unorm16(r as u16)
     }
@@ -291,7 +301,12 @@ impl<J: TestJoint, W: TestWeight> Inputs<J, W> {
                 .collect(),
             weights: (0..c.slots)
                 .map(|k| {
-                    at(off[8 + k], W::FILLER, c.weights[slot(k)].iter().map(|&w| W::from_raw(w)))
+                    let raw =
+                        c.weights[slot(k)].iter().enumerate().map(|(v, &w)| match c.unit_slot0 {
+                            Some(except) if k == 0 && v != except => W::ONE,
+                            _ => W::from_raw(w),
+                        });
+                    at(off[8 + k], W::FILLER, raw)
                 })
                 .collect(),
             planes: (0..10)
@@ -476,6 +491,7 @@ fn check_non_finite_palettes(backend: Backend) {
                     normals: true,
                     tangents: true,
                     renormalize: s % 2 == 0,
+                    unit_slot0: None,
                 };
                 if let Err(e) = check(backend, &c) {
                     panic!("special {v}, n = {n}, types {types:?}: {e}");
