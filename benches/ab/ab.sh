@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Same-process A/B of this checkout's kernel against revision REV (default HEAD, so
+# uncommitted changes are "new" and the last commit is "old").
+#
+# Usage, from anywhere:
+#   benches/ab/ab.sh [REV] -- N ROUNDS BACKENDS KS LAYOUT STREAMS [q]
+#   benches/ab/ab.sh HEAD -- 10000 15 avx2,sse2 1,4,8 staggered p,pn
+#   benches/ab/ab.sh HEAD~1 -- 10000 11 avx2 1 staggered p,pn q     # u8 + Unorm16
+# LAYOUT: staggered (planes 340 bytes apart modulo 4 KiB) or aligned (every plane at
+# the same page offset). The run is pinned with `taskset -c 1` when taskset exists.
+# Every cell checks that both revisions give the same bits before it is timed; a
+# ratio is new ÷ old, the median of per-round ratios (the order alternates per round).
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+rev=HEAD
+if [ "$#" -gt 0 ] && [ "$1" != "--" ]; then rev=$1; shift; fi
+[ "${1:-}" = "--" ] && shift
+old=$root/target/ab-old
+rm -rf "$old" && mkdir -p "$old"
+git -C "$root" archive "$rev" | tar -x -C "$old"
+sed -i 's/^name = "skinning"$/name = "skinning_old"/' "$old/Cargo.toml"
+echo "old: $(git -C "$root" rev-parse --short "$rev"); new: the working tree of $root"
+cargo build --release --quiet --manifest-path "$root/benches/ab/Cargo.toml" --target-dir "$root/target/ab"
+bin=$root/target/ab/release/skinning-ab
+if command -v taskset >/dev/null; then exec taskset -c 1 "$bin" "$@"; else exec "$bin" "$@"; fi

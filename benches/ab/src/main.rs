@@ -1,0 +1,236 @@
+//! Same-process A/B of this checkout against an earlier revision (`skinning_old`); run
+//! through `benches/ab/ab.sh`, which says what the arguments mean.
+use std::time::Instant;
+
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+    fn f(&mut self) -> f32 {
+        (self.next() >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
+struct Data {
+    n: usize,
+    k: usize,
+    pal: Vec<[f32; 12]>,
+    buf: Vec<f32>, // all vertex planes: 0..3 pos, 3..6 nrm, 6..9 out pos, 9..12 out nrm
+    stride: usize,
+    j16: Vec<Vec<u16>>,
+    j8: Vec<Vec<u8>>,
+    wf: Vec<Vec<f32>>,
+    wq: Vec<Vec<u16>>,
+}
+
+fn data(n: usize, k: usize, aligned: bool, seed: u64) -> Data {
+    let mut r = Rng(seed);
+    let bones = 64;
+    let pal = (0..bones)
+        .map(|_| {
+            let q = glam::Quat::from_axis_angle(
+                glam::Vec3::new(r.f() - 0.5, r.f() - 0.5, r.f() - 0.5 + 1e-3).normalize(),
+                r.f() * 3.0,
+            );
+            let a = glam::Affine3A::from_rotation_translation(
+                q,
+                glam::Vec3::new(r.f() * 10.0, r.f() * 10.0, r.f() * 10.0),
+            );
+            let m = a.matrix3;
+            let t = a.translation;
+            [
+                m.x_axis.x, m.y_axis.x, m.z_axis.x, t.x, m.x_axis.y, m.y_axis.y, m.z_axis.y, t.y,
+                m.x_axis.z, m.y_axis.z, m.z_axis.z, t.z,
+            ]
+        })
+        .collect();
+    // planes: aligned = every plane at the same offset mod 4 KiB; staggered = 4096/12 bytes apart
+    let page = 1024; // floats
+    let base = n.div_ceil(page) * page;
+    let stride = if aligned { base } else { base + 85 };
+    let mut buf = vec![0.0f32; stride * 12 + page];
+    for p in 0..6 {
+        for i in 0..n {
+            buf[p * stride + i] = r.f() * 2.0 - 1.0;
+        }
+    }
+    let mut j16 = vec![vec![0u16; n]; k];
+    let mut wf = vec![vec![0f32; n]; k];
+    for i in 0..n {
+        let mut s = 0.0;
+        for s_ in 0..k {
+            j16[s_][i] = (r.next() % bones as u64) as u16;
+            wf[s_][i] = r.f() + 0.01;
+            s += wf[s_][i];
+        }
+        for s_ in 0..k {
+            wf[s_][i] /= s;
+        }
+    }
+    let j8 = j16.iter().map(|v| v.iter().map(|&j| j as u8).collect()).collect();
+    // quantised: round each, fix sum on slot 0
+    let mut wq = vec![vec![0u16; n]; k];
+    for i in 0..n {
+        let mut s: i64 = 0;
+        for s_ in 1..k {
+            let q = (wf[s_][i] * 65535.0).round() as i64;
+            wq[s_][i] = q as u16;
+            s += q;
+        }
+        wq[0][i] = (65535 - s).max(0) as u16;
+    }
+    Data { n, k, pal, buf, stride, j16, j8, wf, wq }
+}
+
+macro_rules! engine {
+    ($name:ident, $c:ident) => {
+        mod $name {
+            use $c::*;
+            pub fn backend(s: &str) -> Backend {
+                s.parse().unwrap()
+            }
+            pub struct Ready {
+                pub pal: Vec<JointMatrix>,
+            }
+            pub fn ready(d: &super::Data) -> Ready {
+                Ready { pal: d.pal.iter().map(|r| bytemuck_cast(r)).collect() }
+            }
+            fn bytemuck_cast(r: &[f32; 12]) -> JointMatrix {
+                let a = glam::Affine3A::from_cols_array(&[
+                    r[0], r[4], r[8], r[1], r[5], r[9], r[2], r[6], r[10], r[3], r[7], r[11],
+                ]);
+                JointMatrix::from(a)
+            }
+            pub fn run(
+                b: Backend,
+                rd: &Ready,
+                d: &mut super::Data,
+                normals: bool,
+                q: bool,
+                reps: usize,
+            ) {
+                let n = d.n;
+                let st = d.stride;
+                let (inp, out) = d.buf.split_at_mut(6 * st);
+                let p = |i: usize| &inp[i * st..i * st + n];
+                let (o0, rest) = out.split_at_mut(st);
+                let (o1, rest) = rest.split_at_mut(st);
+                let (o2, rest) = rest.split_at_mut(st);
+                let (o3, rest) = rest.split_at_mut(st);
+                let (o4, rest) = rest.split_at_mut(st);
+                let o5 = &mut rest[..n];
+                let mut input = SkinInput::new(Vec3Planes::new(p(0), p(1), p(2)).unwrap());
+                if normals {
+                    input = input.with_normals(Vec3Planes::new(p(3), p(4), p(5)).unwrap());
+                }
+                let mut output = SkinOutput::new(
+                    Vec3PlanesMut::new(&mut o0[..n], &mut o1[..n], &mut o2[..n]).unwrap(),
+                );
+                if normals {
+                    output = output
+                        .with_normals(Vec3PlanesMut::new(&mut o3[..n], &mut o4[..n], o5).unwrap());
+                }
+                if q {
+                    let j: Vec<&[u8]> = d.j8.iter().map(|v| &v[..]).collect();
+                    let w: Vec<&[Unorm16]> =
+                        d.wq.iter().map(|v| bytemuck::cast_slice(&v[..])).collect();
+                    let inf = Influences::new(&j, &w, 64, WeightSumPolicy::DEFAULT).unwrap();
+                    for _ in 0..reps {
+                        b.skin(&rd.pal, &inf, &input, &mut output, SkinOptions::default()).unwrap();
+                    }
+                } else {
+                    let j: Vec<&[u16]> = d.j16.iter().map(|v| &v[..]).collect();
+                    let w: Vec<&[f32]> = d.wf.iter().map(|v| &v[..]).collect();
+                    let inf = Influences::new(&j, &w, 64, WeightSumPolicy::DEFAULT).unwrap();
+                    for _ in 0..reps {
+                        b.skin(&rd.pal, &inf, &input, &mut output, SkinOptions::default()).unwrap();
+                    }
+                }
+            }
+        }
+    };
+}
+engine!(new, skinning);
+engine!(old, skinning_old);
+
+fn med(v: &mut Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    v[v.len() / 2]
+}
+
+fn main() {
+    let a: Vec<String> = std::env::args().collect();
+    let n: usize = a[1].parse().unwrap();
+    let rounds: usize = a[2].parse().unwrap();
+    let backends: Vec<&str> = a[3].split(',').collect();
+    let ks: Vec<usize> = a[4].split(',').map(|s| s.parse().unwrap()).collect();
+    let aligned = a[5] == "aligned";
+    let streams: Vec<bool> = a[6].split(',').map(|s| s == "pn").collect();
+    let q = a.get(7).map(|s| s == "q").unwrap_or(false);
+    println!(
+        "n={n} rounds={rounds} layout={} weights={}",
+        a[5],
+        if q { "u8+u16n" } else { "u16+f32" }
+    );
+    println!(
+        "| backend | K | streams | old M/s | new M/s | new÷old median (min–max) |\n|---|---|---|---:|---:|---:|"
+    );
+    for &bn in &backends {
+        for &k in &ks {
+            for &nrm in &streams {
+                let mut d = data(n, k, aligned, 0x9e3779b97f4a7c15);
+                let (rn, ro) = (new::ready(&d), old::ready(&d));
+                let (bnew, bold) = (new::backend(bn), old::backend(bn));
+                // bit check
+                new::run(bnew, &rn, &mut d, nrm, q, 1);
+                let a1: Vec<u32> = d.buf[6 * d.stride..].iter().map(|f| f.to_bits()).collect();
+                old::run(bold, &ro, &mut d, nrm, q, 1);
+                let a2: Vec<u32> = d.buf[6 * d.stride..].iter().map(|f| f.to_bits()).collect();
+                assert!(a1 == a2, "outputs differ {bn} K={k}");
+                // reps for ~2 ms
+                let t = Instant::now();
+                new::run(bnew, &rn, &mut d, nrm, q, 3);
+                let reps = ((0.002 / (t.elapsed().as_secs_f64() / 3.0)) as usize).max(1);
+                let (mut rnew, mut rold, mut ratio) = (vec![], vec![], vec![]);
+                for r in 0..rounds {
+                    let mut time = |which: bool, d: &mut Data| {
+                        let t = Instant::now();
+                        if which {
+                            new::run(bnew, &rn, d, nrm, q, reps)
+                        } else {
+                            old::run(bold, &ro, d, nrm, q, reps)
+                        }
+                        (n * reps) as f64 / t.elapsed().as_secs_f64() / 1e6
+                    };
+                    let (x, y) = if r % 2 == 0 {
+                        let x = time(true, &mut d);
+                        (x, time(false, &mut d))
+                    } else {
+                        let y = time(false, &mut d);
+                        (time(true, &mut d), y)
+                    };
+                    rnew.push(x);
+                    rold.push(y);
+                    ratio.push(x / y);
+                }
+                let (lo, hi) = (
+                    ratio.iter().cloned().fold(f64::MAX, f64::min),
+                    ratio.iter().cloned().fold(0.0, f64::max),
+                );
+                println!(
+                    "| {bn} | {k} | {} | {:.0} | {:.0} | **{:.3}** ({:.2}–{:.2}) |",
+                    if nrm { "P+N" } else { "P" },
+                    med(&mut rold),
+                    med(&mut rnew),
+                    med(&mut ratio),
+                    lo,
+                    hi
+                );
+            }
+        }
+    }
+}
