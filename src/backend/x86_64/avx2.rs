@@ -112,12 +112,7 @@ impl Simd for Avx2 {
         // SAFETY: `Gather` guarantees the offset addresses a whole 48-byte entry inside
         // the palette (16-byte aligned); the token proves AVX.
         unsafe {
-            let m = g
-                .palette()
-                .as_ptr()
-                .cast::<u8>()
-                .add(super::scalar_offset::<K>(g.offset(k, i)))
-                .cast::<f32>();
+            let m = super::entry_ptr(g, k, i);
             (_mm256_loadu_ps(m), _mm_load_ps(m.add(8)))
         }
     }

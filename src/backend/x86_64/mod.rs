@@ -11,6 +11,9 @@ pub(crate) use avx2::Avx2;
 pub(crate) use avx512::Avx512;
 pub(crate) use sse2::Sse2;
 
+use crate::lanes::{Gather, Simd};
+use crate::streams::JointIndex;
+
 /// Whether the CPU has a feature: run-time detection with `std`, compile time without.
 macro_rules! has_feature {
     ($f:tt) => {{
@@ -26,7 +29,8 @@ macro_rules! has_feature {
 }
 pub(crate) use has_feature;
 
-/// A palette offset, kept in a general-purpose register when the block has one slot.
+/// Where slot `k`'s palette entry for lane `i` starts (`Gather::offset` bytes into the
+/// palette), for the SSE2 and AVX2 gathers.
 ///
 /// With one slot, LLVM's SLP vectoriser computes a block's `LANES` offsets with vector
 /// multiplies (`vpmovzxwd`, `vpmulld`) and extracts each one (`vpextrd`), which puts
@@ -34,18 +38,25 @@ pub(crate) use has_feature;
 /// palette load's dependency chain. An empty `asm!` block the optimiser cannot see into
 /// keeps each offset on the integer units (`movzx`, `shl`, `lea`), as LLVM already does
 /// with two or more slots, where the barrier measured slower (ARCHITECTURE.md, measured
-/// alternatives). The value is unchanged.
+/// alternatives). The offset is unchanged; miri, which cannot run `asm!`, skips it.
 #[inline(always)]
-pub(crate) fn scalar_offset<const K: usize>(mut offset: usize) -> usize {
+pub(crate) fn entry_ptr<S: Simd, J: JointIndex, const K: usize>(
+    g: &Gather<'_, S, J, K>,
+    k: usize,
+    i: usize,
+) -> *const f32 {
+    #[allow(unused_mut)]
+    let mut offset = g.offset(k, i);
+    #[cfg(not(miri))]
     if K == 1 {
         // SAFETY: an empty instruction sequence that reads and writes only `offset`'s
-        // register; miri (which cannot run `asm!`) gets the same value without it.
-        #[cfg(not(miri))]
+        // register.
         unsafe {
             core::arch::asm!("/* {0} */", inout(reg) offset, options(pure, nomem, nostack, preserves_flags));
         }
     }
-    offset
+    // SAFETY: `Gather` guarantees the offset addresses a whole entry inside the palette.
+    unsafe { g.palette().as_ptr().cast::<u8>().add(offset).cast::<f32>() }
 }
 
 /// Implements [`crate::kernel::Entry`] and the `new`/`skin` shape for a token whose

@@ -96,12 +96,7 @@ impl Simd for Sse2 {
         // SAFETY: `Gather` guarantees the offset addresses a whole entry inside the
         // palette; entries are 16-byte aligned, so each row load is aligned.
         unsafe {
-            let m = g
-                .palette()
-                .as_ptr()
-                .cast::<u8>()
-                .add(super::scalar_offset::<K>(g.offset(k, i)))
-                .cast::<f32>();
+            let m = super::entry_ptr(g, k, i);
             [_mm_load_ps(m), _mm_load_ps(m.add(4)), _mm_load_ps(m.add(8))]
         }
     }
