@@ -102,9 +102,19 @@ fn measure<J: JointIndex, W: Weight>(
     let mut out = Outputs::new(config.n);
     // Check every engine once, and size each sample to about 2 ms of work so timer
     // resolution does not matter; out-of-cache sizes still take one call per sample.
+    // Each engine is warmed up for about 50 ms before its calibration call: on wasm32 a
+    // runtime such as Node first runs every function through its baseline compiler and
+    // swaps in the optimised code only once the function is hot, and each
+    // configuration reaches its own kernel instance, so without this the first rounds
+    // (and the calibration) measured baseline code (the 10k K=4 P+N scalar figure of
+    // an earlier report was 3× below its own 1k and 100k ones).
     let mut reps = Vec::new();
     for &e in engines {
         scene.check(e, config.streams);
+        let warm = Instant::now();
+        while warm.elapsed().as_secs_f64() < 0.05 {
+            scene.run(e, config.streams, std::hint::black_box(&mut out));
+        }
         let t = Instant::now();
         scene.run(e, config.streams, &mut out);
         let once = t.elapsed().as_secs_f64().max(1e-7);

@@ -20,6 +20,15 @@ impl Scalar {
 
 /// The partial last block of a SIMD backend's job: this backend's instance for the
 /// same slot count and streams, which computes the same bits (the contract).
+#[cfg_attr(
+    not(any(
+        target_arch = "x86_64",
+        target_arch = "aarch64",
+        all(target_arch = "wasm32", target_feature = "simd128"),
+        feature = "nightly"
+    )),
+    expect(dead_code, reason = "only the SIMD backends have a partial block")
+)]
 pub(crate) fn tail<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
     job: &mut Job<'_, J, W>,
 ) {
