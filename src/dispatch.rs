@@ -11,6 +11,7 @@ use crate::backend::scalar::Scalar;
 use crate::backend::simd128;
 #[cfg(target_arch = "x86_64")]
 use crate::backend::x86_64;
+use crate::compact::CompactInfluences;
 use crate::error::{Error, Stream};
 use crate::kernel::Job;
 use crate::palette::JointMatrix;
@@ -194,6 +195,33 @@ impl Backend {
     }
 }
 
+impl Backend {
+    /// Skins compacted influences with this backend; [`Error::BackendUnavailable`] if it
+    /// cannot run here. Otherwise exactly [`skin_compact`].
+    ///
+    /// # Errors
+    /// As [`skin_compact`], plus [`Error::BackendUnavailable`]. On error nothing is
+    /// written.
+    pub fn skin_compact<J: JointIndex, W: Weight>(
+        self,
+        palette: &[JointMatrix],
+        influences: &CompactInfluences<'_, J, W>,
+        input: &SkinInput<'_>,
+        output: &mut SkinOutput<'_>,
+        options: SkinOptions,
+    ) -> Result<(), Error> {
+        if !self.is_available() {
+            return Err(Error::BackendUnavailable { backend: self.name() });
+        }
+        let mut job = job(palette, influences.influences(), input, output, options)?;
+        job.counts = Some(influences.counts());
+        if job.len > 0 {
+            run(self, &mut job);
+        }
+        Ok(())
+    }
+}
+
 impl core::str::FromStr for Backend {
     type Err = Error;
 
@@ -258,6 +286,50 @@ pub fn skin<J: JointIndex, W: Weight>(
     Backend::detect().skin(palette, influences, input, output, options)
 }
 
+/// [`skin`] for compacted influences ([`crate::compact`]): each group of
+/// [`GROUP`](crate::compact::GROUP) vertices blends only as many slots as its largest
+/// count, with the fastest backend available.
+///
+/// The result equals (`==` on every `f32`) what [`skin`] gives on the uncompacted
+/// influences for every vertex whose dropped weights were zero and whose palette
+/// entries are finite, and is bit-identical across backends; the module documentation
+/// of [`crate::compact`] says where the bits can differ from [`skin`]'s.
+///
+/// # Errors
+/// As [`skin`]. Nothing is written on error.
+///
+/// # Example
+/// ```
+/// use skinning::*;
+/// let palette = [JointMatrix::IDENTITY; 3];
+/// // Two slots; the first vertex uses only slot 1.
+/// let (j0, w0) = ([0u8, 1], [0.0f32, 0.25]);
+/// let (j1, w1) = ([2u8, 2], [1.0f32, 0.75]);
+/// let infl = Influences::new(&[&j0, &j1], &[&w0, &w1], 3, WeightSumPolicy::DEFAULT)?;
+/// let compact = CompactBuffer::new(&infl);
+/// assert_eq!(compact.counts(), [1, 2]);
+/// let (x, y, z) = ([1.0f32, 2.0], [0.0f32; 2], [0.0f32; 2]);
+/// let (mut ox, mut oy, mut oz) = ([0.0f32; 2], [0.0f32; 2], [0.0f32; 2]);
+/// skin_compact(
+///     &palette,
+///     &compact.view(),
+///     &SkinInput::new(Vec3Planes::new(&x, &y, &z)?),
+///     &mut SkinOutput::new(Vec3PlanesMut::new(&mut ox, &mut oy, &mut oz)?),
+///     SkinOptions::default(),
+/// )?;
+/// assert_eq!(ox, x);
+/// # Ok::<(), skinning::Error>(())
+/// ```
+pub fn skin_compact<J: JointIndex, W: Weight>(
+    palette: &[JointMatrix],
+    influences: &CompactInfluences<'_, J, W>,
+    input: &SkinInput<'_>,
+    output: &mut SkinOutput<'_>,
+    options: SkinOptions,
+) -> Result<(), Error> {
+    Backend::detect().skin_compact(palette, influences, input, output, options)
+}
+
 fn check(stream: Stream, expected: usize, found: usize) -> Result<(), Error> {
     if expected == found { Ok(()) } else { Err(Error::LengthMismatch { stream, expected, found }) }
 }
@@ -308,6 +380,7 @@ fn job<'a, J: JointIndex, W: Weight>(
         joints,
         weights,
         slots: influences.slots(),
+        counts: None,
         len: n,
         renormalize: options.renormalize,
         pos: input.positions.planes(),

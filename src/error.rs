@@ -42,6 +42,12 @@ pub enum Stream {
     Rotations,
     /// Interleaved (array-of-structures) data being converted.
     Interleaved,
+    /// Per-vertex influence counts of compacted influences.
+    Counts,
+    /// A vertex permutation (new → old).
+    Permutation,
+    /// A per-vertex stream being put into or out of a vertex order.
+    VertexData,
 }
 
 /// Everything that can be wrong with the input to this crate.
@@ -175,6 +181,44 @@ pub enum Error {
         /// The backend's name.
         backend: &'static str,
     },
+    /// A compacted vertex's influence count is not in `1..=slots`.
+    CountOutOfRange {
+        /// The vertex.
+        vertex: usize,
+        /// Its count.
+        count: u8,
+        /// The influence slots per vertex.
+        slots: usize,
+    },
+    /// A compacted vertex has a non-zero weight in a slot at or past its count (the
+    /// kernel may skip those slots, so they must hold zero).
+    WeightBeyondCount {
+        /// The vertex.
+        vertex: usize,
+        /// The slot.
+        slot: usize,
+        /// The vertex's count.
+        count: u8,
+    },
+    /// A vertex permutation is not a permutation of `0..len`: the entry at `position`
+    /// is out of range or repeats an earlier one.
+    NotAPermutation {
+        /// Where in the permutation.
+        position: usize,
+        /// The entry there.
+        index: u32,
+        /// The number of vertices.
+        len: usize,
+    },
+    /// An index buffer refers to a vertex that does not exist.
+    IndexOutOfRange {
+        /// Where in the index buffer.
+        position: usize,
+        /// The index there.
+        index: u32,
+        /// The number of vertices.
+        vertices: usize,
+    },
 }
 
 impl fmt::Display for Stream {
@@ -195,6 +239,9 @@ impl fmt::Display for Stream {
             Stream::Pivots => f.write_str("pivots"),
             Stream::Rotations => f.write_str("rotations"),
             Stream::Interleaved => f.write_str("interleaved data"),
+            Stream::Counts => f.write_str("influence counts"),
+            Stream::Permutation => f.write_str("vertex permutation"),
+            Stream::VertexData => f.write_str("per-vertex data"),
         }
     }
 }
@@ -253,6 +300,20 @@ impl fmt::Display for Error {
             }
             Error::BackendUnavailable { backend } => {
                 write!(f, "backend {backend} is not available on this CPU or target")
+            }
+            Error::CountOutOfRange { vertex, count, slots } => {
+                write!(f, "vertex {vertex}: influence count {count} is not in 1..={slots}")
+            }
+            Error::WeightBeyondCount { vertex, slot, count } => write!(
+                f,
+                "vertex {vertex}: slot {slot} has a non-zero weight but the vertex's count is {count}"
+            ),
+            Error::NotAPermutation { position, index, len } => write!(
+                f,
+                "permutation entry {position} is {index}, which is out of range for {len} vertices or repeats an earlier entry"
+            ),
+            Error::IndexOutOfRange { position, index, vertices } => {
+                write!(f, "index {position} is {index}, but there are only {vertices} vertices")
             }
         }
     }

@@ -59,6 +59,7 @@
 //! bounds-checked indexing (joint ranges were validated up front, so the checks never
 //! fail; they cost one predicted branch per influence).
 
+use crate::compact::GROUP;
 use crate::lanes::{Gather, MAX_LANES, Simd};
 use crate::palette::JointMatrix;
 use crate::streams::{JointIndex, MAX_INFLUENCES, Weight};
@@ -70,6 +71,9 @@ pub(crate) struct Job<'a, J, W> {
     pub joints: [&'a [J]; MAX_INFLUENCES],
     pub weights: [&'a [W]; MAX_INFLUENCES],
     pub slots: usize,
+    /// Per-vertex slot counts of compacted influences (`len` entries in `1..=slots`):
+    /// see [`select`]. `None`: every vertex blends all `slots`.
+    pub counts: Option<&'a [u8]>,
     pub len: usize,
     pub renormalize: bool,
     /// Input planes: x, y, z of positions; normals (empty when off); tangents x, y, z, w.
@@ -105,6 +109,7 @@ impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
             joints,
             weights,
             slots: self.slots,
+            counts: self.counts,
             len: self.len,
             renormalize: self.renormalize,
             pos: self.pos,
@@ -123,27 +128,35 @@ impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
 impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
     /// The same job for vertices `from..len` only (`from ≤ len`).
     pub(crate) fn suffix(&mut self, from: usize) -> Job<'_, J, W> {
-        fn cut(from: usize) -> impl Fn(&[f32]) -> &[f32] {
-            move |p| &p[from.min(p.len())..]
+        let len = self.len;
+        self.range(from, len)
+    }
+
+    /// The same job for vertices `from..to` only (`from ≤ to ≤ len`).
+    pub(crate) fn range(&mut self, from: usize, to: usize) -> Job<'_, J, W> {
+        // Slot planes past `slots` and absent streams are empty: they stay empty.
+        fn cut<T>(from: usize, to: usize) -> impl Fn(&[T]) -> &[T] {
+            move |p| if p.is_empty() { p } else { &p[from..to] }
         }
         let [a, b, c] = &mut self.out_pos;
         Job {
             palette: self.palette,
-            joints: self.joints.map(|p| &p[from.min(p.len())..]),
-            weights: self.weights.map(|p| &p[from.min(p.len())..]),
+            joints: self.joints.map(cut(from, to)),
+            weights: self.weights.map(cut(from, to)),
             slots: self.slots,
-            len: self.len - from,
+            counts: self.counts.map(cut(from, to)),
+            len: to - from,
             renormalize: self.renormalize,
-            pos: self.pos.map(cut(from)),
-            nrm: self.nrm.map(|p| p.map(cut(from))),
-            tan: self.tan.map(|p| p.map(cut(from))),
-            out_pos: [&mut a[from..], &mut b[from..], &mut c[from..]],
+            pos: self.pos.map(cut(from, to)),
+            nrm: self.nrm.map(|p| p.map(cut(from, to))),
+            tan: self.tan.map(|p| p.map(cut(from, to))),
+            out_pos: [&mut a[from..to], &mut b[from..to], &mut c[from..to]],
             out_nrm: self
                 .out_nrm
                 .as_mut()
-                .map(|[a, b, c]| [&mut a[from..], &mut b[from..], &mut c[from..]]),
+                .map(|[a, b, c]| [&mut a[from..to], &mut b[from..to], &mut c[from..to]]),
             out_tan: self.out_tan.as_mut().map(|[a, b, c, d]| {
-                [&mut a[from..], &mut b[from..], &mut c[from..], &mut d[from..]]
+                [&mut a[from..to], &mut b[from..to], &mut c[from..to], &mut d[from..to]]
             }),
         }
     }
@@ -159,9 +172,47 @@ pub(crate) trait Entry: Copy {
     );
 }
 
-/// Picks the monomorphised instance for the job's slot count and streams. One branch
-/// per call; none per block or vertex.
+/// Runs a job: a plain one through the instance for its slot count and streams (one
+/// branch per call, none per block or vertex), a compacted one (`job.counts`) as runs
+/// of groups.
+///
+/// Compacted jobs are cut into groups of [`GROUP`] vertices from the first; a group is
+/// blended with the largest count among its vertices, and each stretch of consecutive
+/// groups with the same count runs as one plain job with that many slots. Every run
+/// but the last starts and ends on a multiple of [`GROUP`], a multiple of every
+/// backend's block, so the runs, and the slots each vertex blends, are the same on
+/// every backend: the bits are too.
 pub(crate) fn select<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W>) {
+    let Some(counts) = job.counts.take() else {
+        return select_plain(e, job);
+    };
+    let n = job.len.min(counts.len());
+    let slots = job.slots;
+    let count = |at: usize| {
+        let g = &counts[at..(at + GROUP).min(n)];
+        usize::from(g.iter().fold(1, |m, &c| m.max(c))).min(slots)
+    };
+    let mut at = 0;
+    let mut k = if n > 0 { count(0) } else { 0 };
+    while at < n {
+        let mut end = (at + GROUP).min(n);
+        let mut next = k;
+        while end < n {
+            next = count(end);
+            if next != k {
+                break;
+            }
+            end = (end + GROUP).min(n);
+        }
+        let mut run = job.range(at, end);
+        run.slots = k;
+        select_plain(e, &mut run);
+        (at, k) = (end, next);
+    }
+}
+
+/// Picks the monomorphised instance for a plain job's slot count and streams.
+fn select_plain<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W>) {
     macro_rules! streams {
         ($k:literal) => {
             match (job.nrm.is_some(), job.tan.is_some()) {

@@ -63,6 +63,7 @@ extern crate std;
 
 mod fmath;
 
+pub mod compact;
 pub mod error;
 pub mod gltf;
 pub mod math;
@@ -79,7 +80,10 @@ mod lanes;
 #[doc = include_str!("../README.md")]
 struct ReadmeDoctests;
 
-pub use dispatch::{Backend, SkinInput, SkinOptions, SkinOutput, skin};
+#[cfg(feature = "alloc")]
+pub use compact::{CompactBuffer, VertexOrder};
+pub use compact::{CompactInfluences, compact_into};
+pub use dispatch::{Backend, SkinInput, SkinOptions, SkinOutput, skin, skin_compact};
 pub use error::{Error, Stream};
 pub use palette::JointMatrix;
 #[cfg(feature = "alloc")]

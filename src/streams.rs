@@ -795,6 +795,18 @@ pub struct Influences<'a, J, W> {
 }
 
 impl<'a, J: JointIndex, W: Weight> Influences<'a, J, W> {
+    /// A view of planes already known to be valid (derived from validated influences by
+    /// moving slots of each vertex, as compaction does). `max_joint` is theirs.
+    pub(crate) fn from_validated(
+        joints: [&'a [J]; MAX_INFLUENCES],
+        weights: [&'a [W]; MAX_INFLUENCES],
+        slots: usize,
+        len: usize,
+        max_joint: Option<u32>,
+    ) -> Self {
+        Self { joints, weights, slots, len, max_joint }
+    }
+
     /// Validates and views influence planes: `joints[k]` and `weights[k]` are slot `k`.
     ///
     /// # Errors
@@ -1083,6 +1095,19 @@ impl<J: JointIndex, W: Weight> InfluenceBuffer<J, W> {
         let mut this = Self { joints, weights, slots, len, joint_count, max_joint: None };
         this.max_joint = this.validate(policy)?.max_joint;
         Ok(this)
+    }
+
+    /// Plane-major storage derived from a validated buffer or view (the same joints and
+    /// non-zero weights per vertex, moved between slots or vertices): not re-validated.
+    pub(crate) fn from_validated_planes(
+        joints: Vec<J>,
+        weights: Vec<W>,
+        slots: usize,
+        len: usize,
+        max_joint: Option<u32>,
+    ) -> Self {
+        let joint_count = max_joint.map_or(0, |m| m as usize + 1);
+        Self { joints, weights, slots, len, joint_count, max_joint }
     }
 
     /// The planes as slices, one per slot (empty slices past `slots`).
