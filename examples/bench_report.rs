@@ -10,6 +10,7 @@
 //! ```text
 //! cargo run --release --example bench_report                 # ~2 minutes
 //! cargo run --release --example bench_report -- --quick      # seconds (smoke run)
+//! SKINNING_MODELS=../shared/models cargo run --release --example bench_report -- --real  # real characters only
 //! cargo run --release --example bench_report -- --rounds 31 --out target/report
 //! benches/ozz-rs.sh run --release --example bench_report     # with ozz_rs (nightly)
 //! ```
@@ -24,6 +25,10 @@
 use std::fmt::Write as _;
 use std::time::Instant;
 
+#[cfg(not(target_arch = "wasm32"))]
+#[allow(dead_code)] // the report uses the mesh only
+#[path = "demo/character.rs"]
+mod character;
 #[path = "../benches/common/mod.rs"]
 mod common;
 use common::{Engine, Outputs, Scene, Streams};
@@ -356,18 +361,199 @@ fn plot(results: &[Results], path: &std::path::Path) -> Result<(), Box<dyn std::
     Ok(())
 }
 
+/// A real character's mesh and influences as stored, for the "real characters" section.
+#[cfg(not(target_arch = "wasm32"))]
+struct Character {
+    name: String,
+    pos: Vec<glam::Vec3>,
+    nrm: Vec<glam::Vec3>,
+    /// `slots` (joint, weight) pairs per vertex.
+    infl: Vec<(u16, f32)>,
+    slots: usize,
+    joints: usize,
+}
+
+/// The demo's procedural character, and the first skinned primitive of every `.glb` in
+/// `SKINNING_MODELS` (third-party models, never committed; absent: only the demo).
+#[cfg(not(target_arch = "wasm32"))]
+fn characters() -> Result<Vec<Character>, Box<dyn std::error::Error>> {
+    let demo = character::build()?;
+    let v = demo.influences.view();
+    let n = v.len();
+    let infl = (0..n)
+        .flat_map(|i| (0..v.slots()).map(move |k| (i, k)))
+        .map(|(i, k)| v.get(i, k).map(|(j, w)| (u16::from(j), w)).ok_or("in range"))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut out = vec![Character {
+        name: "demo character".into(),
+        pos: demo.positions.to_vec3(),
+        nrm: demo.normals.to_vec3(),
+        infl,
+        slots: v.slots(),
+        joints: demo.parents.len(),
+    }];
+    let Some(dir) = std::env::var_os("SKINNING_MODELS") else {
+        eprintln!("real characters: SKINNING_MODELS is not set, only the demo character");
+        return Ok(out);
+    };
+    let mut files: Vec<_> = std::fs::read_dir(&dir)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "glb"))
+        .collect();
+    files.sort();
+    for path in files {
+        let g = gltf::Gltf::from_slice(&std::fs::read(&path)?)?;
+        let blob = g.blob.as_deref().ok_or("GLB without a BIN chunk")?;
+        let joints = g.skins().next().map_or(0, |s| s.joints().count());
+        for prim in g.meshes().flat_map(|m| m.primitives().collect::<Vec<_>>()) {
+            let r = prim.reader(|_| Some(blob));
+            let (Some(p), Some(j), Some(w)) =
+                (r.read_positions(), r.read_joints(0), r.read_weights(0))
+            else {
+                continue;
+            };
+            let pos: Vec<glam::Vec3> = p.map(glam::Vec3::from).collect();
+            let nrm: Vec<glam::Vec3> = match r.read_normals() {
+                Some(n) => n.map(glam::Vec3::from).collect(),
+                None => vec![glam::Vec3::Y; pos.len()],
+            };
+            // Scaled to sum to one as glTF requires (CesiumMan's stored sums are not),
+            // which keeps every zero weight zero.
+            let infl = j
+                .into_u16()
+                .zip(w.into_f32())
+                .flat_map(|(j, w)| {
+                    let sum: f32 = w.iter().sum();
+                    (0..4).map(move |k| (j[k], if sum > 0.0 { w[k] / sum } else { w[k] }))
+                })
+                .collect();
+            let name =
+                path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            out.push(Character { name, pos, nrm, infl, slots: 4, joints });
+            break;
+        }
+    }
+    Ok(out)
+}
+
+/// Median over rounds of `a`'s rate ÷ `b`'s rate in the same round.
+fn round_ratio(r: &Results, a: Engine, b: Engine) -> Option<f64> {
+    let ta = &r.series.iter().find(|s| s.engine == a)?.times;
+    let tb = &r.series.iter().find(|s| s.engine == b)?.times;
+    let mut q: Vec<f64> = ta.iter().zip(tb).map(|(a, b)| b / a).collect();
+    q.sort_by(f64::total_cmp);
+    Some(q[q.len() / 2])
+}
+
+/// The "real characters" section: each character as stored (all slots), compacted,
+/// compacted and reordered, naive glam (and ozz_rs when built in), P+N, at its own
+/// size and repeated to about 100k vertices.
+#[cfg(not(target_arch = "wasm32"))]
+fn real_characters(rounds: usize) -> Result<String, Box<dyn std::error::Error>> {
+    let best = Backend::detect();
+    let plain = Engine::Crate(best);
+    let (compact, sorted) = (Engine::Compact(best), Engine::CompactSorted(best));
+    let mut engines = vec![plain, compact, sorted, Engine::NaiveGlam];
+    if let Some(o) = ozz_rs() {
+        engines.push(o);
+    }
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "Backend {}: (a) `skin`, all slots as stored; (b) `skin_compact`; (c) `skin_compact` on the mesh \\
+         reordered by count; (d) naive glam, all slots{}. Positions + normals, the benchmarks' random rigid \\
+         palette (64 joints), influences exactly as the file stores them. Median M vertices/s; ratios are \\
+         medians of per-round ratios.\n",
+        best.name(),
+        if ozz_rs().is_some() { "; (e) ozz_rs, all slots" } else { "" }
+    );
+    let _ = writeln!(
+        md,
+        "| character | vertices | non-zero weights per vertex, 1/2/3/4 (mean) | blended per vertex (b) | (a) | (b) | (c) | (d) | (b)÷(a) | (c)÷(a) | (a)÷(d) |{}",
+        if ozz_rs().is_some() { " (e) | (c)÷(e) |" } else { "" }
+    );
+    let _ = writeln!(
+        md,
+        "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|{}",
+        if ozz_rs().is_some() { "---:|---:|" } else { "" }
+    );
+    let mut goals = String::new();
+    for ch in characters()? {
+        let m = ch.pos.len();
+        for copies in [1, 100_000usize.div_ceil(m)] {
+            eprintln!("  real: {} × {copies}", ch.name);
+            let scene =
+                common::scene_real(&ch.pos, &ch.nrm, &ch.infl, ch.slots, copies, 64.max(ch.joints));
+            let config =
+                Config { n: scene.n, slots: ch.slots, streams: Streams::Pn, quantised: false };
+            let r = measure(config, &scene, &engines, rounds);
+            let view = scene.compact.view();
+            let h = view.histogram();
+            let mean = (1..=8).map(|c| c * h[c]).sum::<usize>() as f64 / scene.n as f64;
+            let hist = (1..=ch.slots).map(|c| thousands(h[c])).collect::<Vec<_>>().join(" / ");
+            let rate = |e| r.median(e).map_or("–".into(), |v| format!("{v:.1}"));
+            let ratio = |a, b| round_ratio(&r, a, b).map_or("–".into(), |v| format!("{v:.2}"));
+            let _ = write!(
+                md,
+                "| {} | {} | {hist} ({mean:.2}) | {:.2} | {} | {} | {} | {} | **{}** | **{}** | {} |",
+                ch.name,
+                thousands(scene.n),
+                view.blended_influences() as f64 / scene.n as f64,
+                rate(plain),
+                rate(compact),
+                rate(sorted),
+                rate(Engine::NaiveGlam),
+                ratio(compact, plain),
+                ratio(sorted, plain),
+                ratio(plain, Engine::NaiveGlam),
+            );
+            if let Some(o) = ozz_rs() {
+                let _ = write!(md, " {} | {} |", rate(o), ratio(sorted, o));
+            }
+            md.push('\n');
+            if ch.name == "CesiumMan" && copies == 1 {
+                let (b, c) = (round_ratio(&r, compact, plain), round_ratio(&r, sorted, plain));
+                let mark = |v: Option<f64>, goal: f64| match v {
+                    Some(v) if v >= goal => format!("{v:.2} ✓"),
+                    Some(v) => format!("{v:.2} ✗"),
+                    None => "–".into(),
+                };
+                let _ = writeln!(
+                    goals,
+                    "- CesiumMan P+N, {}: (c) ÷ (a) ≥ 1.6: {}",
+                    best.name(),
+                    mark(c, 1.6)
+                );
+                let _ = writeln!(
+                    goals,
+                    "- CesiumMan P+N, {}: (b) ÷ (a) ≥ 1.2: {}",
+                    best.name(),
+                    mark(b, 1.2)
+                );
+            }
+        }
+    }
+    if !goals.is_empty() {
+        md.push_str("\nGoals (issue 12):\n\n");
+        md.push_str(&goals);
+    }
+    Ok(md)
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut rounds = 15;
     let mut quick = false;
+    let mut real_only = false;
     let mut out_dir = std::path::PathBuf::from("target/bench_report");
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--quick" => quick = true,
+            "--real" => real_only = true,
             "--rounds" => rounds = args.next().and_then(|v| v.parse().ok()).ok_or("--rounds N")?,
             "--out" => out_dir = args.next().ok_or("--out DIR")?.into(),
             "-h" | "--help" => {
-                println!("usage: bench_report [--quick] [--rounds N] [--out DIR]");
+                println!("usage: bench_report [--quick] [--real] [--rounds N] [--out DIR]");
                 return Ok(());
             }
             other => return Err(format!("unknown argument {other:?} (try --help)").into()),
@@ -378,6 +564,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let sizes: &[usize] =
         if quick { &[1_000, 10_000] } else { &[1_000, 10_000, 100_000, 1_000_000] };
+    let sizes = if real_only { &[][..] } else { sizes };
     let mut configs: Vec<Config> = sizes
         .iter()
         .map(|&n| Config { n, slots: 4, streams: Streams::Pn, quantised: false })
@@ -390,7 +577,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (4, Streams::Pnt),
         (8, Streams::Pn),
     ];
-    if !quick {
+    if !quick && !real_only {
         configs.extend(at_10k.map(|(slots, streams)| Config {
             n: 10_000,
             slots,
@@ -429,6 +616,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     md.push_str(&table(&results));
     md.push_str("\n### Goals (issue 4)\n\n");
     md.push_str(&goals(&results));
+    #[cfg(not(target_arch = "wasm32"))]
+    if !quick || real_only {
+        md.push_str("\n### Real characters\n\n");
+        md.push_str(&real_characters(rounds)?);
+    }
     println!("{md}");
 
     std::fs::create_dir_all(&out_dir)?;

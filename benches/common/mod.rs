@@ -15,9 +15,9 @@
 
 use glam::{Affine3A, Mat4, Quat, Vec3, Vec4};
 use skinning::{
-    Backend, InfluenceBuffer, JointIndex, JointMatrix, SkinInput, SkinOptions, SkinOutput, Unorm16,
-    Vec3Buffer, Vec3Planes, Vec3PlanesMut, Vec4Buffer, Vec4Planes, Vec4PlanesMut, Weight,
-    WeightSumPolicy,
+    Backend, CompactBuffer, InfluenceBuffer, JointIndex, JointMatrix, SkinInput, SkinOptions,
+    SkinOutput, Unorm16, Vec3Buffer, Vec3Planes, Vec3PlanesMut, Vec4Buffer, Vec4Planes,
+    Vec4PlanesMut, VertexOrder, Weight, WeightSumPolicy,
 };
 
 /// xorshift64: small, fixed-seed, the same sequence everywhere.
@@ -84,6 +84,10 @@ pub struct Scene<J, W> {
     pub palette: Vec<JointMatrix>,
     /// The same positions, normals and tangents in page-aligned planes.
     pub paged: PagePlanes,
+    /// The influences compacted (`skinning::compact`), in the original vertex order.
+    pub compact: CompactBuffer<J, W>,
+    /// The mesh reordered by count, as an engine would store it after import.
+    pub sorted: Sorted<J, W>,
     /// The glam baseline's inputs: AoS vertices, (joint, weight) pairs per vertex and
     /// the palette as `Mat4`.
     pub aos_pos: Vec<Vec3>,
@@ -98,6 +102,15 @@ pub struct Scene<J, W> {
     /// The same palette and vertices as ozz-animation-rs's glam types.
     #[cfg(skinning_ozz_rs)]
     pub ozz_rs: OzzRsScene,
+}
+
+/// A scene's mesh with its vertices sorted by compaction count.
+pub struct Sorted<J, W> {
+    pub order: VertexOrder,
+    pub compact: CompactBuffer<J, W>,
+    pub pos: Vec3Buffer,
+    pub nrm: Vec3Buffer,
+    pub tan: Vec4Buffer,
 }
 
 /// ozz-animation-rs's inputs (its glam is 0.30, not the crate's).
@@ -140,8 +153,6 @@ fn build<J: JointIndex, W: Weight>(
         })
         .collect();
     let mut r = Rng(12345);
-    let mut joints = Vec::with_capacity(n * slots);
-    let mut weights = Vec::with_capacity(n * slots);
     let mut raw = vec![(0usize, 0f32); n * slots];
     for v in 0..n {
         let ws: Vec<f32> = (0..slots).map(|_| r.f() + 0.05).collect();
@@ -150,7 +161,59 @@ fn build<J: JointIndex, W: Weight>(
             raw[k * n + v] = ((r.next() % bones as u64) as usize, w / sum);
         }
     }
-    for &(j, w) in &raw {
+    assemble(aos_pos, aos_nrm, aos_tan, palette, &raw, slots, joint, weight)
+}
+
+/// A real character's mesh (positions, normals, per-vertex `slots` (joint, weight) pairs
+/// as stored) repeated `copies` times, as a crowd, on the random rigid palette of
+/// [`scene`] with `bones` joints (at least the character's joint count).
+pub fn scene_real(
+    positions: &[Vec3],
+    normals: &[Vec3],
+    influences: &[(u16, f32)],
+    slots: usize,
+    copies: usize,
+    bones: usize,
+) -> Scene<u16, f32> {
+    let m = positions.len();
+    let n = m * copies;
+    let mut r = Rng(0x9e37_79b9_7f4a_7c15);
+    let palette: Vec<JointMatrix> = (0..bones)
+        .map(|_| {
+            let q = Quat::from_scaled_axis(r.v() * 3.0);
+            JointMatrix::from(Affine3A::from_rotation_translation(q, r.v() * 10.0))
+        })
+        .collect();
+    let aos_pos: Vec<Vec3> = (0..n).map(|v| positions[v % m]).collect();
+    let aos_nrm: Vec<Vec3> = (0..n).map(|v| normals[v % m]).collect();
+    let aos_tan: Vec<Vec4> =
+        (0..n).map(|v| normals[v % m].any_orthonormal_vector().extend(1.0)).collect();
+    let mut raw = vec![(0usize, 0f32); n * slots];
+    for v in 0..n {
+        for k in 0..slots {
+            let (j, w) = influences[(v % m) * slots + k];
+            raw[k * n + v] = (usize::from(j), w);
+        }
+    }
+    assemble(aos_pos, aos_nrm, aos_tan, palette, &raw, slots, |j| j as u16, |w| w)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn assemble<J: JointIndex, W: Weight>(
+    aos_pos: Vec<Vec3>,
+    aos_nrm: Vec<Vec3>,
+    aos_tan: Vec<Vec4>,
+    palette: Vec<JointMatrix>,
+    raw: &[(usize, f32)],
+    slots: usize,
+    joint: impl Fn(usize) -> J,
+    weight: impl Fn(f32) -> W,
+) -> Scene<J, W> {
+    let n = aos_pos.len();
+    let bones = palette.len();
+    let mut joints = Vec::with_capacity(n * slots);
+    let mut weights = Vec::with_capacity(n * slots);
+    for &(j, w) in raw {
         joints.push(joint(j));
         weights.push(weight(w));
     }
@@ -183,15 +246,28 @@ fn build<J: JointIndex, W: Weight>(
             paged.plane_mut(plane)[v] = value;
         }
     }
+    let pos = Vec3Buffer::from_vec3(&aos_pos);
+    let nrm = Vec3Buffer::from_vec3(&aos_nrm);
+    let tan =
+        Vec4Buffer::from_interleaved(&aos_tan.iter().map(|t| t.to_array()).collect::<Vec<_>>());
+    let compact = CompactBuffer::new(&influences.view());
+    let order = VertexOrder::by_count(compact.counts()).expect("compaction counts are valid");
+    let sorted = Sorted {
+        compact: compact.reordered(&order).expect("one entry per vertex"),
+        pos: order.apply_vec3(&pos.planes()).expect("one entry per vertex"),
+        nrm: order.apply_vec3(&nrm.planes()).expect("one entry per vertex"),
+        tan: order.apply_vec4(&tan.planes()).expect("one entry per vertex"),
+        order,
+    };
     Scene {
         n,
         slots,
         paged,
-        pos: Vec3Buffer::from_vec3(&aos_pos),
-        nrm: Vec3Buffer::from_vec3(&aos_nrm),
-        tan: Vec4Buffer::from_interleaved(
-            &aos_tan.iter().map(|t| t.to_array()).collect::<Vec<_>>(),
-        ),
+        compact,
+        sorted,
+        pos,
+        nrm,
+        tan,
         influences,
         palette,
         aos_pos,
@@ -301,6 +377,11 @@ pub enum Engine {
     /// same offset within a 4 KiB page ([`PagePlanes`]) instead of the crate's
     /// staggered buffers.
     PageAligned(Backend),
+    /// One of this crate's backends on the compacted influences
+    /// (`skinning::skin_compact`), vertices in their original order.
+    Compact(Backend),
+    /// The same on the mesh reordered by count ([`Sorted`]).
+    CompactSorted(Backend),
     /// The per-vertex loop a Rust user would write with glam.
     NaiveGlam,
     /// The memory-traffic bound: the same bytes read and written, no arithmetic.
@@ -321,6 +402,22 @@ impl Engine {
                 Backend::Sse2 => "sse2 (page-aligned planes)",
                 _ => "scalar (page-aligned planes)",
             },
+            Engine::Compact(b) => match b {
+                Backend::Avx512 => "avx512 compacted",
+                Backend::Avx2 => "avx2 compacted",
+                Backend::Sse2 => "sse2 compacted",
+                Backend::Neon => "neon compacted",
+                Backend::Simd128 => "simd128 compacted",
+                _ => "scalar compacted",
+            },
+            Engine::CompactSorted(b) => match b {
+                Backend::Avx512 => "avx512 compacted+reordered",
+                Backend::Avx2 => "avx2 compacted+reordered",
+                Backend::Sse2 => "sse2 compacted+reordered",
+                Backend::Neon => "neon compacted+reordered",
+                Backend::Simd128 => "simd128 compacted+reordered",
+                _ => "scalar compacted+reordered",
+            },
             Engine::NaiveGlam => "naive_glam",
             Engine::Bandwidth => "bandwidth",
             #[cfg(skinning_ozz_rs)]
@@ -331,7 +428,14 @@ impl Engine {
     /// Whether the engine runs the quantised scenes (u8 joints, u16n weights): the
     /// crate's backends and `bandwidth`; the f32-only baselines do not.
     pub fn takes_quantised(self) -> bool {
-        matches!(self, Engine::Crate(_) | Engine::PageAligned(_) | Engine::Bandwidth)
+        matches!(
+            self,
+            Engine::Crate(_)
+                | Engine::PageAligned(_)
+                | Engine::Compact(_)
+                | Engine::CompactSorted(_)
+                | Engine::Bandwidth
+        )
     }
 
     /// Whether the engine runs `streams` (ozz_rs: not tangents).
@@ -368,6 +472,8 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
         match engine {
             Engine::Crate(b) => self.skin(b, streams, out),
             Engine::PageAligned(b) => self.skin_paged(b, streams, out),
+            Engine::Compact(b) => self.skin_compact(b, false, streams, out),
+            Engine::CompactSorted(b) => self.skin_compact(b, true, streams, out),
             Engine::NaiveGlam => self.naive_glam(streams, out),
             Engine::Bandwidth => self.bandwidth(streams, out),
             #[cfg(skinning_ozz_rs)]
@@ -410,6 +516,30 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
             output = output.with_tangents(out.tan.planes_mut());
         }
         b.skin(&self.palette, &self.influences.view(), &input, &mut output, SkinOptions::default())
+            .expect("benchmark inputs are valid");
+    }
+
+    /// `skinning::skin_compact` on backend `b`: the compacted influences in the original
+    /// vertex order, or (`sorted`) the mesh reordered by count, whose outputs stay in
+    /// that order (as an engine's reordered mesh would).
+    pub fn skin_compact(&self, b: Backend, sorted: bool, streams: Streams, out: &mut Outputs) {
+        let (compact, pos, nrm, tan) = if sorted {
+            let s = &self.sorted;
+            (&s.compact, &s.pos, &s.nrm, &s.tan)
+        } else {
+            (&self.compact, &self.pos, &self.nrm, &self.tan)
+        };
+        let mut input = SkinInput::new(pos.planes());
+        let mut output = SkinOutput::new(out.pos.planes_mut());
+        if streams.normals() {
+            input = input.with_normals(nrm.planes());
+            output = output.with_normals(out.nrm.planes_mut());
+        }
+        if streams.tangents() {
+            input = input.with_tangents(tan.planes());
+            output = output.with_tangents(out.tan.planes_mut());
+        }
+        b.skin_compact(&self.palette, &compact.view(), &input, &mut output, SkinOptions::default())
             .expect("benchmark inputs are valid");
     }
 
@@ -514,6 +644,32 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
                 }
                 for (p, want) in planes {
                     assert!(bits_eq(g.plane(p), want), "{name}: plane {p} differs from scalar");
+                }
+            }
+            Engine::Compact(_) | Engine::CompactSorted(_) => {
+                // The compaction contract: `==` (not bits: the sign of a zero may differ)
+                // to the plain call, vertex by vertex in the original order.
+                let sorted = matches!(engine, Engine::CompactSorted(_));
+                let back = |b: &[f32]| -> Vec<f32> {
+                    if !sorted {
+                        return b.to_vec();
+                    }
+                    let mut d = vec![0.0; b.len()];
+                    self.sorted.order.restore_into(b, &mut d).expect("one entry per vertex");
+                    d
+                };
+                let mut pairs = vec![(got.pos.x(), want.pos.x()), (got.pos.y(), want.pos.y())];
+                pairs.push((got.pos.z(), want.pos.z()));
+                if streams.normals() {
+                    pairs.extend([(got.nrm.x(), want.nrm.x()), (got.nrm.y(), want.nrm.y())]);
+                    pairs.push((got.nrm.z(), want.nrm.z()));
+                }
+                if streams.tangents() {
+                    pairs.extend([(got.tan.x(), want.tan.x()), (got.tan.y(), want.tan.y())]);
+                    pairs.extend([(got.tan.z(), want.tan.z()), (got.tan.w(), want.tan.w())]);
+                }
+                for (g, w) in pairs {
+                    assert!(back(g) == w, "{name} differs from the plain scalar call");
                 }
             }
             Engine::NaiveGlam => {
