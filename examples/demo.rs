@@ -8,11 +8,14 @@
 //! 1. poses the skeleton as an [`ArticulatedBody`]: every frame each joint gets a rotation
 //!    vector ω from a procedural walk cycle, and [`ArticulatedBody::compute_palette`]
 //!    turns them into the skinning palette, into buffers allocated once;
-//! 2. skins positions and normals of the whole mesh with [`skinning::skin`] (or the backend
-//!    named by `--backend`), timing palette and skinning separately;
+//! 2. skins positions and normals of the whole mesh with [`skinning::skin_compact`] (or
+//!    the backend named by `--backend`) on influences compacted once at load time (each
+//!    vertex's non-zero weights first: the report prints how many vertices have 1–4),
+//!    timing palette and skinning separately;
 //! 3. prints a report: mesh size, backend, median skinning throughput, palette time, and a
 //!    checksum of the last frame, which is the same on every backend (the report also
-//!    re-skins the last frame with every available backend and compares the bits);
+//!    re-skins the last frame with every available backend and compares the bits, and
+//!    with the plain [`skinning::skin`] on all four slots, which must give equal values);
 //! 4. writes the last frame as a Wavefront OBJ and a 1200×800 PNG made by a small software
 //!    rasterizer: the rest pose coloured by skin weights (each joint a colour, blended by
 //!    the vertex's weights) on the left, the posed frame on the right.
@@ -40,7 +43,8 @@ use std::time::{Duration, Instant};
 use glam::{Affine3A, Vec3, Vec3A};
 use skinning::skeleton::ArticulatedBody;
 use skinning::{
-    Backend, Influences, JointMatrix, SkinInput, SkinOptions, SkinOutput, Vec3Buffer, Vec3Planes,
+    Backend, CompactBuffer, Influences, JointMatrix, SkinInput, SkinOptions, SkinOutput,
+    Vec3Buffer, Vec3Planes,
 };
 
 #[path = "demo/character.rs"]
@@ -226,6 +230,10 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     let build_time = started.elapsed();
     let body = ArticulatedBody::new(&ch.parents, &ch.pivots)?;
     let influences = ch.influences.view();
+    // Compacted once at load time: each vertex's non-zero influences first, so the frame
+    // loop blends only the slots a 16-vertex group uses (`skin_compact`).
+    let compact = CompactBuffer::new(&influences);
+    let compacted = compact.view();
     let input = SkinInput::new(ch.positions.planes()).with_normals(ch.normals.planes());
     let (vertices, joints) = (influences.len(), body.joint_count());
     let options = SkinOptions::default();
@@ -247,8 +255,8 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
             body.compute_palette(&omega, root, &mut world, &mut palette)?;
             let t1 = Instant::now();
             match args.backend {
-                Some(b) => b.skin(&palette, &influences, &input, &mut output, options)?,
-                None => skinning::skin(&palette, &influences, &input, &mut output, options)?,
+                Some(b) => b.skin_compact(&palette, &compacted, &input, &mut output, options)?,
+                None => skinning::skin_compact(&palette, &compacted, &input, &mut output, options)?,
             }
             let t2 = Instant::now();
             palette_times.push(t1 - t0);
@@ -267,11 +275,20 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     for b in Backend::available() {
         let mut output =
             SkinOutput::new(check_pos.planes_mut()).with_normals(check_nrm.planes_mut());
-        b.skin(&palette, &influences, &input, &mut output, options)?;
+        b.skin_compact(&palette, &compacted, &input, &mut output, options)?;
         if checksum(check_pos.planes(), check_nrm.planes()).hash != sum.hash {
             mismatches.push(b.name());
         }
     }
+    // The compacted path against the plain one on all slots: equal values (`==`, the
+    // compaction contract; only the sign of a zero may differ).
+    let plain_equal = {
+        let mut output =
+            SkinOutput::new(check_pos.planes_mut()).with_normals(check_nrm.planes_mut());
+        backend.skin(&palette, &influences, &input, &mut output, options)?;
+        let eq = |a: Vec3Planes<'_>, b: Vec3Planes<'_>| a.planes() == b.planes();
+        eq(check_pos.planes(), posed_pos) && eq(check_nrm.planes(), posed_nrm)
+    };
 
     // Files: the last frame as OBJ and as a picture next to the rest pose.
     std::fs::create_dir_all(&args.out)
@@ -328,8 +345,15 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
         thousands(ch.triangles.len()),
         build_time.as_secs_f64() * 1e3
     );
+    let h = compacted.histogram();
     println!(
-        "  influences   {} per vertex (u8 joints, f32 weights; {nonzero:.2} non-zero on average)",
+        "  influences   {} per vertex (u8 joints, f32 weights; {nonzero:.2} non-zero on average: {} vertices with 1 / 2 / 3 / 4)",
+        influences.slots(),
+        (1..=influences.slots()).map(|c| thousands(h[c])).collect::<Vec<_>>().join(" / ")
+    );
+    println!(
+        "  compacted    {:.2} slots blended per vertex of {} (16-vertex groups take their largest count)",
+        compacted.blended_influences() as f64 / vertices.max(1) as f64,
         influences.slots()
     );
     println!(
@@ -367,6 +391,10 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     } else {
         println!("  cross-check  MISMATCH on {}", mismatches.join(", "));
     }
+    println!(
+        "  compaction   skin_compact {} skin on all slots ({backend}, last frame)",
+        if plain_equal { "==" } else { "DIFFERS FROM" }
+    );
     println!("  wrote        {}", obj.display());
     println!(
         "               {} ({}x{}, left: rest pose coloured by skin weights, right: frame {last}; rendered in {:.0} ms)",
@@ -377,6 +405,9 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     );
     if !mismatches.is_empty() {
         return Err("backends disagree on the last frame".into());
+    }
+    if !plain_equal {
+        return Err("skin_compact and skin disagree on the last frame".into());
     }
     if !finite {
         return Err("the skinned mesh has non-finite values".into());

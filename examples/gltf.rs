@@ -6,11 +6,14 @@
 //!
 //! ```text
 //! cargo run --release --example gltf -- MODEL.glb [--anim I] [--time T | --fraction F]
-//!                                      [--out FILE.bin] [--obj FILE.obj]
+//!                                      [--compact | --reorder] [--out FILE.bin] [--obj FILE.obj]
 //!
 //!   --anim I        sample animation I (default: none, the rest pose as authored)
 //!   --time T        at T seconds (default 0); outside the key range the keys clamp
 //!   --fraction F    at F × the animation's duration (its largest key time) instead
+//!   --compact       skin with `skin_compact` on the compacted influences
+//!   --reorder       the same on each primitive reordered by count (what an importer would
+//!                   store), outputs put back in accessor order
 //!   --out FILE.bin  write the world-space positions (layout below)
 //!   --obj FILE.obj  write the skinned primitives as a Wavefront OBJ (one `o` each)
 //! ```
@@ -22,7 +25,10 @@
 //!
 //! Prints one line per skinned primitive: node, mesh, primitive, vertex count, skin and
 //! joint count, influences per vertex with their joint and weight types, the streams
-//! skinned, the backend and the time sampled.
+//! skinned, the backend and the time sampled, then how many vertices have 1, 2, … non-zero
+//! weights. With `--compact` or `--reorder` the `--out` file keeps the accessor's vertex
+//! order, so it compares directly with a plain run and with the references (`==` per
+//! value, the compaction contract).
 //!
 //! # `--out` layout
 //! World-space skinned positions, float32 little-endian, `[n, 3]` per primitive (x, y, z
@@ -55,8 +61,7 @@ fn main() -> std::process::ExitCode {
 }
 
 #[cfg(not(target_arch = "wasm32"))]
-const USAGE: &str =
-    "usage: gltf MODEL.glb [--anim I] [--time T | --fraction F] [--out FILE.bin] [--obj FILE.obj]";
+const USAGE: &str = "usage: gltf MODEL.glb [--anim I] [--time T | --fraction F] [--compact | --reorder] [--out FILE.bin] [--obj FILE.obj]";
 
 #[cfg(not(target_arch = "wasm32"))]
 fn run() -> Result<(), String> {
@@ -65,6 +70,7 @@ fn run() -> Result<(), String> {
     let mut args = std::env::args().skip(1);
     let (mut model, mut anim, mut time, mut fraction, mut out, mut obj) =
         (None, None, None, None, None, None);
+    let mut mode = pipeline::Mode::Plain;
     while let Some(a) = args.next() {
         let mut value = || args.next().ok_or(format!("{a} needs a value\n{USAGE}"));
         let number = |v: String| v.parse::<f64>().map_err(|e| format!("{a} {v}: {e}"));
@@ -77,6 +83,11 @@ fn run() -> Result<(), String> {
             "--fraction" => fraction = Some(number(value()?)?),
             "--out" => out = Some(PathBuf::from(value()?)),
             "--obj" => obj = Some(PathBuf::from(value()?)),
+            "--compact" if mode == pipeline::Mode::Plain => mode = pipeline::Mode::Compact,
+            "--reorder" if mode == pipeline::Mode::Plain => mode = pipeline::Mode::Reorder,
+            "--compact" | "--reorder" => {
+                return Err("--compact and --reorder exclude each other".into());
+            }
             "-h" | "--help" => {
                 println!("{USAGE}");
                 return Ok(());
@@ -104,7 +115,7 @@ fn run() -> Result<(), String> {
             Some((i, t))
         }
     };
-    let frame = m.frame(sample)?;
+    let frame = m.frame_mode(sample, mode)?;
     if frame.skinned.is_empty() {
         return Err(format!("{}: no node has both a mesh and a skin", path.display()));
     }
@@ -131,6 +142,18 @@ fn run() -> Result<(), String> {
             s.influences,
             s.joint_type,
             s.weight_type,
+        );
+        let counts: Vec<String> =
+            (1..=s.influences).map(|c| format!("{}", s.histogram[c])).collect();
+        let path = match mode {
+            pipeline::Mode::Plain => "skin, all slots",
+            pipeline::Mode::Compact => "skin_compact",
+            pipeline::Mode::Reorder => "skin_compact, reordered by count",
+        };
+        println!(
+            "  non-zero weights per vertex, 1..{}: {} ({path})",
+            s.influences,
+            counts.join(" / ")
         );
     }
 

@@ -7,7 +7,9 @@
 //! whose weights are all zero keeps slot 0 with its zero weight and count 1).
 //! [`skin_compact`](crate::skin_compact) then blends each group of
 //! [`GROUP`] consecutive vertices with the largest count in the group instead of all `K`
-//! slots: no per-vertex branch, one run per stretch of groups with the same count.
+//! slots, with no per-vertex branch: up to four slots in one kernel pass that switches
+//! slot count per group, five to eight as one kernel call per stretch of groups with the
+//! same count.
 //!
 //! Sorting the vertices by count first ([`VertexOrder::by_count`]) makes every group
 //! but the few at the boundaries exact; it is what an engine does once at import, with

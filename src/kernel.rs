@@ -170,22 +170,39 @@ pub(crate) trait Entry: Copy {
         self,
         job: &mut Job<'_, J, W>,
     );
+
+    /// A compacted job of at most [`COMPACT_SLOTS`] slots ([`run_compact`]).
+    fn call_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
+        self,
+        job: &mut Job<'_, J, W>,
+    );
 }
 
+/// The most slots a compacted job may have to run in one kernel call that switches slot
+/// count per group ([`run_compact`]): glTF's four. Such an instance holds one block loop
+/// per count, so allowing eight would double every backend's code for the rare meshes
+/// with `JOINTS_1`; those run stretch by stretch instead ([`select`]).
+pub(crate) const COMPACT_SLOTS: usize = 4;
+
 /// Runs a job: a plain one through the instance for its slot count and streams (one
-/// branch per call, none per block or vertex), a compacted one (`job.counts`) as runs
-/// of groups.
+/// branch per call, none per block or vertex), a compacted one (`job.counts`) group by
+/// group.
 ///
 /// Compacted jobs are cut into groups of [`GROUP`] vertices from the first; a group is
-/// blended with the largest count among its vertices, and each stretch of consecutive
-/// groups with the same count runs as one plain job with that many slots. Every run
-/// but the last starts and ends on a multiple of [`GROUP`], a multiple of every
-/// backend's block, so the runs, and the slots each vertex blends, are the same on
-/// every backend: the bits are too.
+/// blended with the largest count among its vertices. With at most [`COMPACT_SLOTS`]
+/// slots one pass of [`run_compact`] switches count per group; with more, each stretch
+/// of consecutive groups with the same count runs as one plain job with that many
+/// slots. Either way every group starts on a multiple of [`GROUP`], a multiple of every
+/// backend's block, so the slots each vertex blends are the same on every backend: the
+/// bits are too.
 pub(crate) fn select<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W>) {
-    let Some(counts) = job.counts.take() else {
+    if job.counts.is_none() {
         return select_plain(e, job);
-    };
+    }
+    if job.slots <= COMPACT_SLOTS {
+        return select_plain(e, job);
+    }
+    let Some(counts) = job.counts.take() else { return };
     let n = job.len.min(counts.len());
     let slots = job.slots;
     let count = |at: usize| {
@@ -224,10 +241,17 @@ fn select_plain<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W
         };
     }
     match job.slots {
+        // One slot keeps an instance of its own: inside the compacted instance, beside
+        // the other slot counts' loops, it ran 0.89–0.95× (ARCHITECTURE.md).
         1 => streams!(1),
-        2 => streams!(2),
-        3 => streams!(3),
-        4 => streams!(4),
+        // Two to four slots: the compacted instance runs plain jobs too (one run of
+        // `slots` slots), so each of those block loops is compiled once per backend.
+        2..=COMPACT_SLOTS => match (job.nrm.is_some(), job.tan.is_some()) {
+            (false, false) => e.call_compact::<J, W, false, false>(job),
+            (true, false) => e.call_compact::<J, W, true, false>(job),
+            (false, true) => e.call_compact::<J, W, false, true>(job),
+            (true, true) => e.call_compact::<J, W, true, true>(job),
+        },
         5 => streams!(5),
         6 => streams!(6),
         7 => streams!(7),
@@ -246,6 +270,52 @@ struct Io<'s, 'a> {
     _a: core::marker::PhantomData<&'a ()>,
 }
 
+/// Every plane of a job re-sliced to exactly its length `n` (validated lengths, so this
+/// never fails); slot planes past the job's slot count and absent streams are empty.
+struct Planes<'s, J, W> {
+    joints: [&'s [J]; MAX_INFLUENCES],
+    weights: [&'s [W]; MAX_INFLUENCES],
+    pos: [&'s [f32]; 3],
+    nrm: [&'s [f32]; 3],
+    tan: [&'s [f32]; 4],
+    out_pos: [&'s mut [f32]; 3],
+    out_nrm: [&'s mut [f32]; 3],
+    out_tan: [&'s mut [f32]; 4],
+}
+
+impl<'s, J, W> Planes<'s, J, W> {
+    #[inline(always)]
+    fn new(job: &'s mut Job<'_, J, W>) -> Self {
+        let n = job.len;
+        let slots = job.slots;
+        let mut joints: [&[J]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
+        let mut weights: [&[W]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
+        for k in 0..slots.min(MAX_INFLUENCES) {
+            joints[k] = &job.joints[k][..n];
+            weights[k] = &job.weights[k][..n];
+        }
+        let [opx, opy, opz] = job.out_pos.each_mut().map(|p| &mut p[..n]);
+        let out_nrm: [&mut [f32]; 3] = match &mut job.out_nrm {
+            Some([a, b, c]) => [&mut a[..n], &mut b[..n], &mut c[..n]],
+            None => [&mut [], &mut [], &mut []],
+        };
+        let out_tan: [&mut [f32]; 4] = match &mut job.out_tan {
+            Some([a, b, c, d]) => [&mut a[..n], &mut b[..n], &mut c[..n], &mut d[..n]],
+            None => [&mut [], &mut [], &mut [], &mut []],
+        };
+        Planes {
+            joints,
+            weights,
+            pos: job.pos.map(|p| &p[..n]),
+            nrm: job.nrm.map_or([&[][..]; 3], |p| p.map(|p| &p[..n])),
+            tan: job.tan.map_or([&[][..]; 4], |p| p.map(|p| &p[..n])),
+            out_pos: [opx, opy, opz],
+            out_nrm,
+            out_tan,
+        }
+    }
+}
+
 /// The whole kernel: full blocks in place, then the partial block through `tail`.
 #[inline(always)]
 pub(crate) fn run<
@@ -260,78 +330,116 @@ pub(crate) fn run<
     job: &mut Job<'_, J, W>,
     tail: impl FnOnce(&mut Job<'_, J, W>),
 ) {
-    let l = S::LANES;
     let n = job.len;
-    let full = n - n % l;
-    let palette = job.palette;
-    let renormalize = job.renormalize;
-    // Every plane is re-sliced to exactly `n` (validated lengths, so this never
-    // fails): the optimiser then proves each block's `at..at + l` in bounds from the
-    // loop condition and drops the per-block checks.
-    let joints: [&[J]; K] = core::array::from_fn(|k| &job.joints[k][..n]);
-    let weights: [&[W]; K] = core::array::from_fn(|k| &job.weights[k][..n]);
-    {
-        let [px, py, pz] = job.pos.map(|p| &p[..n]);
-        let [nx, ny, nz] = job.nrm.map_or([&[][..]; 3], |p| p.map(|p| &p[..n]));
-        let [tx, ty, tz, tw] = job.tan.map_or([&[][..]; 4], |p| p.map(|p| &p[..n]));
-        let [opx, opy, opz] = job.out_pos.each_mut().map(|p| &mut p[..n]);
-        let mut empty_n: [[f32; 0]; 3] = [[]; 3];
-        let mut empty_t: [[f32; 0]; 4] = [[]; 4];
-        let (onx, ony, onz): (&mut [f32], &mut [f32], &mut [f32]) = match &mut job.out_nrm {
-            Some([a, b, c]) => (&mut a[..n], &mut b[..n], &mut c[..n]),
-            None => {
-                let [a, b, c] = &mut empty_n;
-                (a, b, c)
-            }
-        };
-        let (otx, oty, otz, otw): (&mut [f32], &mut [f32], &mut [f32], &mut [f32]) =
-            match &mut job.out_tan {
-                Some([a, b, c, d]) => (&mut a[..n], &mut b[..n], &mut c[..n], &mut d[..n]),
-                None => {
-                    let [a, b, c, d] = &mut empty_t;
-                    (a, b, c, d)
-                }
-            };
-        let mut at = 0;
-        while at + l <= n {
-            let r = at..at + l;
-            let mut io = Io {
-                pos: [&px[r.clone()], &py[r.clone()], &pz[r.clone()]],
-                nrm: if N { [&nx[r.clone()], &ny[r.clone()], &nz[r.clone()]] } else { [&[]; 3] },
-                tan: if T {
-                    [&tx[r.clone()], &ty[r.clone()], &tz[r.clone()], &tw[r.clone()]]
-                } else {
-                    [&[]; 4]
-                },
-                out_pos: [&mut opx[r.clone()], &mut opy[r.clone()], &mut opz[r.clone()]],
-                out_nrm: if N {
-                    [&mut onx[r.clone()], &mut ony[r.clone()], &mut onz[r.clone()]]
-                } else {
-                    [&mut [], &mut [], &mut []]
-                },
-                out_tan: if T {
-                    [
-                        &mut otx[r.clone()],
-                        &mut oty[r.clone()],
-                        &mut otz[r.clone()],
-                        &mut otw[r.clone()],
-                    ]
-                } else {
-                    [&mut [], &mut [], &mut [], &mut []]
-                },
-                _a: core::marker::PhantomData,
-            };
-            let j: [&[J]; K] = core::array::from_fn(|k| &joints[k][r.clone()]);
-            let w: [&[W]; K] = core::array::from_fn(|k| &weights[k][r.clone()]);
-            block::<S, J, W, K, N, T>(s, palette, &j, &w, &mut io, renormalize);
-            at += l;
-        }
-    }
+    let full = n - n % S::LANES;
+    let (palette, renormalize) = (job.palette, job.renormalize);
+    blocks::<S, J, W, K, N, T>(s, palette, &mut Planes::new(job), 0, full, renormalize);
     // The last partial block runs through `tail`: the one-lane backend for every SIMD
     // backend (it computes the same bits, by the contract), nothing for the one-lane
     // backend itself (it has no partial block).
     if full < n {
         tail(&mut job.suffix(full));
+    }
+}
+
+/// A compacted job of at most [`COMPACT_SLOTS`] slots in one pass: each group of
+/// [`GROUP`] vertices runs its full blocks with the group's largest count (one
+/// predicted branch per group), and the partial last block goes to `tail` as a plain
+/// job with its group's count. The same groups as [`select`]'s stretches, so the same
+/// slots per vertex and the same bits.
+#[inline(always)]
+pub(crate) fn run_compact<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: bool>(
+    s: S,
+    job: &mut Job<'_, J, W>,
+    tail: impl FnOnce(&mut Job<'_, J, W>),
+) {
+    let n = job.len;
+    let full = n - n % S::LANES;
+    let (palette, renormalize, slots) = (job.palette, job.renormalize, job.slots);
+    let counts = job.counts.take();
+    let count = |at: usize| match counts {
+        None => slots,
+        Some(c) => {
+            let g = c.get(at..(at + GROUP).min(n)).unwrap_or_default();
+            usize::from(g.iter().fold(1, |m, &c| m.max(c))).min(slots)
+        }
+    };
+    {
+        let p = &mut Planes::new(job);
+        let mut at = 0;
+        while at < full {
+            // A plain job is one run; a compacted one a run per group.
+            let end = if counts.is_some() { (at + GROUP).min(full) } else { full };
+            match count(at) {
+                1 => blocks::<S, J, W, 1, N, T>(s, palette, p, at, end, renormalize),
+                2 => blocks::<S, J, W, 2, N, T>(s, palette, p, at, end, renormalize),
+                3 => blocks::<S, J, W, 3, N, T>(s, palette, p, at, end, renormalize),
+                _ => blocks::<S, J, W, COMPACT_SLOTS, N, T>(s, palette, p, at, end, renormalize),
+            }
+            at = end;
+        }
+    }
+    if full < n {
+        let k = count(full - full % GROUP);
+        let mut rest = job.suffix(full);
+        rest.slots = k;
+        tail(&mut rest);
+    }
+}
+
+/// The full blocks `at..end` (`end − at` a multiple of `S::LANES`) with `K` slots.
+#[inline(always)]
+fn blocks<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
+    s: S,
+    palette: &[JointMatrix],
+    p: &mut Planes<'_, J, W>,
+    mut at: usize,
+    end: usize,
+    renormalize: bool,
+) {
+    // Each plane re-sliced to `end`: the loop condition then proves every block's range
+    // in bounds, and the per-block checks go.
+    let l = S::LANES;
+    let joints: [&[J]; K] = core::array::from_fn(|k| &p.joints[k][..end]);
+    let weights: [&[W]; K] = core::array::from_fn(|k| &p.weights[k][..end]);
+    let [px, py, pz] = p.pos.map(|q| &q[..end]);
+    let [nx, ny, nz] = if N { p.nrm.map(|q| &q[..end]) } else { [&[][..]; 3] };
+    let [tx, ty, tz, tw] = if T { p.tan.map(|q| &q[..end]) } else { [&[][..]; 4] };
+    let [opx, opy, opz] = p.out_pos.each_mut().map(|q| &mut q[..end]);
+    let [onx, ony, onz]: [&mut [f32]; 3] =
+        if N { p.out_nrm.each_mut().map(|q| &mut q[..end]) } else { [&mut [], &mut [], &mut []] };
+    let [otx, oty, otz, otw]: [&mut [f32]; 4] = if T {
+        p.out_tan.each_mut().map(|q| &mut q[..end])
+    } else {
+        [&mut [], &mut [], &mut [], &mut []]
+    };
+    while at + l <= end {
+        let r = at..at + l;
+        let mut io = Io {
+            pos: [&px[r.clone()], &py[r.clone()], &pz[r.clone()]],
+            nrm: if N { [&nx[r.clone()], &ny[r.clone()], &nz[r.clone()]] } else { [&[]; 3] },
+            tan: if T {
+                [&tx[r.clone()], &ty[r.clone()], &tz[r.clone()], &tw[r.clone()]]
+            } else {
+                [&[]; 4]
+            },
+            out_pos: [&mut opx[r.clone()], &mut opy[r.clone()], &mut opz[r.clone()]],
+            out_nrm: if N {
+                [&mut onx[r.clone()], &mut ony[r.clone()], &mut onz[r.clone()]]
+            } else {
+                [&mut [], &mut [], &mut []]
+            },
+            out_tan: if T {
+                [&mut otx[r.clone()], &mut oty[r.clone()], &mut otz[r.clone()], &mut otw[r.clone()]]
+            } else {
+                [&mut [], &mut [], &mut [], &mut []]
+            },
+            _a: core::marker::PhantomData,
+        };
+        let j: [&[J]; K] = core::array::from_fn(|k| &joints[k][r.clone()]);
+        let w: [&[W]; K] = core::array::from_fn(|k| &weights[k][r.clone()]);
+        block::<S, J, W, K, N, T>(s, palette, &j, &w, &mut io, renormalize);
+        at += l;
     }
 }
 

@@ -224,3 +224,34 @@ fn world_positions_match() {
         println!("positions {:18} all poses    max|Δ|/diag {worst:.3e}", c.file);
     }
 }
+
+/// The example's `--compact` and `--reorder` paths on every real model and pose: the
+/// same positions, normals and tangents as the plain path (`==` per value, the
+/// compaction contract), in accessor order, and the counts the models have.
+#[test]
+fn compacted_and_reordered_paths_match_plain() {
+    let Some(cases) = cases("compacted_and_reordered_paths_match_plain") else { return };
+    for c in &cases {
+        for pose in &c.poses {
+            let plain = c.model.frame(pose.anim).unwrap().skinned;
+            for mode in [pipeline::Mode::Compact, pipeline::Mode::Reorder] {
+                let got = c.model.frame_mode(pose.anim, mode).unwrap().skinned;
+                assert_eq!(got.len(), plain.len());
+                for (g, p) in got.iter().zip(&plain) {
+                    let what = format!("{} {} {mode:?}", c.file, pose.name);
+                    assert_eq!(g.positions, p.positions, "{what}: positions");
+                    assert_eq!(g.normals, p.normals, "{what}: normals");
+                    assert_eq!(g.tangents, p.tangents, "{what}: tangents");
+                    assert_eq!(g.histogram, p.histogram, "{what}: counts");
+                    let n: usize = g.histogram.iter().sum();
+                    assert_eq!(n, g.positions.len(), "{what}: every vertex counted once");
+                }
+            }
+        }
+        if c.file == "CesiumMan.glb" {
+            let s = &c.model.frame(None).unwrap().skinned[0];
+            // The measurement of the file: 458 / 1,678 / 717 / 420.
+            assert_eq!(s.histogram[1..=4], [458, 1678, 717, 420]);
+        }
+    }
+}

@@ -24,8 +24,8 @@ use skinning::gltf::{GltfSkeleton, cast_elements, copy_strided, inverse_binds_fr
 use skinning::skeleton::Trs;
 use skinning::streams::GltfSet;
 use skinning::{
-    InfluenceBuffer, JointIndex, JointMatrix, SkinInput, SkinOptions, SkinOutput, Unorm8, Unorm16,
-    Vec3Buffer, Vec4Buffer, Weight, WeightSumPolicy,
+    CompactBuffer, InfluenceBuffer, JointIndex, JointMatrix, SkinInput, SkinOptions, SkinOutput,
+    Unorm8, Unorm16, Vec3Buffer, Vec4Buffer, VertexOrder, Weight, WeightSumPolicy,
 };
 
 /// How a channel interpolates (glTF `sampler.interpolation`).
@@ -195,6 +195,8 @@ pub struct Skinned {
     pub tangents: Option<Vec<[f32; 4]>>,
     /// Triangle indices (mode TRIANGLES only; for `--obj`).
     pub triangles: Option<Vec<u32>>,
+    /// Vertices with each count of non-zero weights (`[c]`, c = 1..=8), from compaction.
+    pub histogram: [usize; 9],
 }
 
 /// One frame: every skin's palette and every skinned primitive.
@@ -522,9 +524,14 @@ impl Model {
     /// The whole pipeline for one pose: `None` is the rest pose as authored,
     /// `Some((i, t))` animation `i` at `t` seconds.
     pub fn frame(&self, anim: Option<(usize, f64)>) -> Result<Frame, String> {
+        self.frame_mode(anim, Mode::Plain)
+    }
+
+    /// [`Model::frame`] through the chosen skinning path.
+    pub fn frame_mode(&self, anim: Option<(usize, f64)>, mode: Mode) -> Result<Frame, String> {
         let locals = self.node_locals(anim)?;
         let palettes = self.palettes(&locals)?;
-        let skinned = self.skin_all(&palettes)?;
+        let skinned = self.skin_all_mode(&palettes, mode)?;
         Ok(Frame { palettes, skinned })
     }
 
@@ -532,6 +539,16 @@ impl Model {
     /// and a skin, in ascending node index; that mesh's primitives that have `JOINTS_0`,
     /// in their order.
     pub fn skin_all(&self, palettes: &[Vec<JointMatrix>]) -> Result<Vec<Skinned>, String> {
+        self.skin_all_mode(palettes, Mode::Plain)
+    }
+
+    /// [`Model::skin_all`] through the chosen path ([`Mode`]); outputs are in the
+    /// accessor's vertex order whatever the mode.
+    pub fn skin_all_mode(
+        &self,
+        palettes: &[Vec<JointMatrix>],
+        mode: Mode,
+    ) -> Result<Vec<Skinned>, String> {
         let mut out = Vec::new();
         for node in self.doc.nodes() {
             let (Some(mesh), Some(skin)) = (node.mesh(), node.skin()) else { continue };
@@ -548,7 +565,7 @@ impl Model {
                     )
                 };
                 let palette = &palettes[skin.index()];
-                let mut s = self.skin_primitive(&prim, palette).map_err(what)?;
+                let mut s = self.skin_primitive(&prim, palette, mode).map_err(what)?;
                 (s.node, s.mesh, s.primitive, s.skin) =
                     (node.index(), mesh.index(), prim.index(), skin.index());
                 out.push(s);
@@ -561,6 +578,7 @@ impl Model {
         &self,
         prim: &gltf::Primitive,
         palette: &[JointMatrix],
+        mode: Mode,
     ) -> Result<Skinned, String> {
         let attr = |s: Semantic| prim.get(&s);
         let pos = self.vectors::<[f32; 3]>(&attr(Semantic::Positions).ok_or("no POSITION")?)?;
@@ -580,7 +598,7 @@ impl Model {
         if attr(Semantic::Weights(sets as u32)).is_some() {
             return Err(format!("WEIGHTS_{sets} without JOINTS_{sets}"));
         }
-        let job = Job { palette, pos: &pos, nrm: nrm.as_deref(), tan: tan.as_deref() };
+        let job = Job { palette, pos: &pos, nrm: nrm.as_deref(), tan: tan.as_deref(), mode };
         let mut s = job.run_joints(&joints, &weights)?;
         s.triangles = self.triangles(prim, pos.len());
         Ok(s)
@@ -616,12 +634,25 @@ pub fn positions_le_bytes(skinned: &[Skinned]) -> Vec<u8> {
         .collect()
 }
 
+/// How [`Model::skin_all_mode`] skins each primitive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// `skinning::skin` on all stored slots.
+    Plain,
+    /// `skinning::skin_compact` on the compacted influences (`--compact`).
+    Compact,
+    /// The same on the primitive reordered by count, outputs put back in the
+    /// accessor's order (`--reorder`).
+    Reorder,
+}
+
 /// One primitive's bind-pose streams and its skin's palette.
 struct Job<'a> {
     palette: &'a [JointMatrix],
     pos: &'a [[f32; 3]],
     nrm: Option<&'a [[f32; 3]]>,
     tan: Option<&'a [[f32; 4]]>,
+    mode: Mode,
 }
 
 impl Job<'_> {
@@ -682,6 +713,11 @@ impl Job<'_> {
             InfluenceBuffer::from_gltf(&sets, self.palette.len(), WeightSumPolicy::Unchecked)
                 .map_err(e)?;
         infl.normalize();
+        let compact = CompactBuffer::new(&infl.view());
+        let histogram = compact.view().histogram();
+        if self.mode == Mode::Reorder {
+            return self.run_reordered(&infl, &compact, J::NAME, W::NAME);
+        }
         let pos = Vec3Buffer::from_interleaved(self.pos);
         let mut out = Vec3Buffer::zeroed(self.pos.len());
         let nrm = self.nrm.map(Vec3Buffer::from_interleaved);
@@ -698,8 +734,14 @@ impl Job<'_> {
             input = input.with_tangents(t.planes());
             output = output.with_tangents(o.planes_mut());
         }
-        skinning::skin(self.palette, &infl.view(), &input, &mut output, SkinOptions::default())
-            .map_err(e)?;
+        let options = SkinOptions::default();
+        match self.mode {
+            Mode::Plain => skinning::skin(self.palette, &infl.view(), &input, &mut output, options),
+            _ => {
+                skinning::skin_compact(self.palette, &compact.view(), &input, &mut output, options)
+            }
+        }
+        .map_err(e)?;
         Ok(Skinned {
             node: 0,
             mesh: 0,
@@ -713,6 +755,76 @@ impl Job<'_> {
             normals: out_n.map(|b| b.to_interleaved()),
             tangents: out_t.map(|b| b.to_interleaved()),
             triangles: None,
+            histogram,
+        })
+    }
+
+    /// [`Mode::Reorder`]: the primitive's vertices sorted by count (what an importer
+    /// stores), skinned, and the outputs put back in the accessor's order.
+    fn run_reordered<J: JointIndex, W: Weight>(
+        &self,
+        infl: &InfluenceBuffer<J, W>,
+        compact: &CompactBuffer<J, W>,
+        joint_type: &'static str,
+        weight_type: &'static str,
+    ) -> Result<Skinned, String> {
+        let e = |e: skinning::Error| e.to_string();
+        let order = VertexOrder::by_count(compact.counts()).map_err(e)?;
+        let sorted = compact.reordered(&order).map_err(e)?;
+        let pos = Vec3Buffer::from_interleaved(&order.apply(self.pos).map_err(e)?);
+        let mut out = Vec3Buffer::zeroed(self.pos.len());
+        let nrm = self.nrm.map(|n| order.apply(n).map(|n| Vec3Buffer::from_interleaved(&n)));
+        let nrm = nrm.transpose().map_err(e)?;
+        let mut out_n = self.nrm.map(|n| Vec3Buffer::zeroed(n.len()));
+        let tan = self.tan.map(|t| order.apply(t).map(|t| Vec4Buffer::from_interleaved(&t)));
+        let tan = tan.transpose().map_err(e)?;
+        let mut out_t = self.tan.map(|t| Vec4Buffer::zeroed(t.len()));
+        let mut input = SkinInput::new(pos.planes());
+        let mut output = SkinOutput::new(out.planes_mut());
+        if let (Some(n), Some(o)) = (&nrm, &mut out_n) {
+            input = input.with_normals(n.planes());
+            output = output.with_normals(o.planes_mut());
+        }
+        if let (Some(t), Some(o)) = (&tan, &mut out_t) {
+            input = input.with_tangents(t.planes());
+            output = output.with_tangents(o.planes_mut());
+        }
+        skinning::skin_compact(
+            self.palette,
+            &sorted.view(),
+            &input,
+            &mut output,
+            SkinOptions::default(),
+        )
+        .map_err(e)?;
+        let restore = |v: Vec<[f32; 3]>| -> Result<Vec<[f32; 3]>, String> {
+            let mut d = v.clone();
+            order.restore_into(&v, &mut d).map_err(e)?;
+            Ok(d)
+        };
+        let tangents = match out_t {
+            Some(b) => {
+                let v = b.to_interleaved();
+                let mut d = v.clone();
+                order.restore_into(&v, &mut d).map_err(e)?;
+                Some(d)
+            }
+            None => None,
+        };
+        Ok(Skinned {
+            node: 0,
+            mesh: 0,
+            primitive: 0,
+            skin: 0,
+            joints: self.palette.len(),
+            influences: infl.slots(),
+            joint_type,
+            weight_type,
+            positions: restore(out.to_interleaved())?,
+            normals: out_n.map(|b| restore(b.to_interleaved())).transpose()?,
+            tangents,
+            triangles: None,
+            histogram: compact.view().histogram(),
         })
     }
 }

@@ -53,6 +53,15 @@ impl Entry for Neon {
         // is private), so the CPU can run `entry`'s target feature.
         unsafe { entry::<J, W, K, N, T>(self, job) }
     }
+
+    #[inline]
+    fn call_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
+        self,
+        job: &mut Job<'_, J, W>,
+    ) {
+        // SAFETY: as for `call`.
+        unsafe { entry_compact::<J, W, N, T>(self, job) }
+    }
 }
 
 #[target_feature(enable = "neon")]
@@ -64,6 +73,19 @@ fn entry<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>
         s,
         job,
         crate::backend::scalar::tail::<J, W, K, N, T>,
+    );
+}
+
+/// The compacted-job instance ([`crate::kernel::run_compact`]).
+#[target_feature(enable = "neon")]
+fn entry_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
+    s: Neon,
+    job: &mut Job<'_, J, W>,
+) {
+    crate::kernel::run_compact::<Neon, J, W, N, T>(
+        s,
+        job,
+        crate::backend::scalar::tail_plain::<J, W>,
     );
 }
 

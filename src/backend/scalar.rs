@@ -35,6 +35,21 @@ pub(crate) fn tail<J: JointIndex, W: Weight, const K: usize, const N: bool, cons
     Scalar.call::<J, W, K, N, T>(job);
 }
 
+/// The partial last block of a SIMD backend's compacted job: a plain job whose slot
+/// count is its group's, through this backend's instance for that count.
+#[cfg_attr(
+    not(any(
+        target_arch = "x86_64",
+        target_arch = "aarch64",
+        all(target_arch = "wasm32", target_feature = "simd128"),
+        feature = "nightly"
+    )),
+    expect(dead_code, reason = "only the SIMD backends have a partial block")
+)]
+pub(crate) fn tail_plain<J: JointIndex, W: Weight>(job: &mut Job<'_, J, W>) {
+    kernel::select(Scalar, job);
+}
+
 impl Entry for Scalar {
     fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
         self,
@@ -42,6 +57,13 @@ impl Entry for Scalar {
     ) {
         // One lane: no partial block, so no tail.
         kernel::run::<Self, J, W, K, N, T>(self, job, |_| {});
+    }
+
+    fn call_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
+        self,
+        job: &mut Job<'_, J, W>,
+    ) {
+        kernel::run_compact::<Self, J, W, N, T>(self, job, |_| {});
     }
 }
 

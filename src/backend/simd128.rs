@@ -50,6 +50,14 @@ impl Entry for Simd128 {
     ) {
         entry::<J, W, K, N, T>(self, job);
     }
+
+    #[inline]
+    fn call_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
+        self,
+        job: &mut Job<'_, J, W>,
+    ) {
+        entry_compact::<J, W, N, T>(self, job);
+    }
 }
 
 /// The kernel instance for simd128. A plain function: the whole crate is compiled with
@@ -62,6 +70,18 @@ fn entry<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>
         s,
         job,
         crate::backend::scalar::tail::<J, W, K, N, T>,
+    );
+}
+
+/// The compacted-job instance ([`crate::kernel::run_compact`]).
+fn entry_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
+    s: Simd128,
+    job: &mut Job<'_, J, W>,
+) {
+    crate::kernel::run_compact::<Simd128, J, W, N, T>(
+        s,
+        job,
+        crate::backend::scalar::tail_plain::<J, W>,
     );
 }
 

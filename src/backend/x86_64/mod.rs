@@ -87,6 +87,15 @@ macro_rules! token_entry {
                 // field is private), so the CPU can run `entry`'s target features.
                 unsafe { entry::<J, W, K, N, T>(self, job) }
             }
+
+            #[inline]
+            fn call_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
+                self,
+                job: &mut Job<'_, J, W>,
+            ) {
+                // SAFETY: as for `call`.
+                unsafe { entry_compact::<J, W, N, T>(self, job) }
+            }
         }
 
         #[target_feature(enable = $f)]
@@ -98,6 +107,19 @@ macro_rules! token_entry {
                 s,
                 job,
                 crate::backend::scalar::tail::<J, W, K, N, T>,
+            );
+        }
+
+        /// The compacted-job instance ([`crate::kernel::run_compact`]).
+        #[target_feature(enable = $f)]
+        fn entry_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
+            s: $token,
+            job: &mut Job<'_, J, W>,
+        ) {
+            crate::kernel::run_compact::<$token, J, W, N, T>(
+                s,
+                job,
+                crate::backend::scalar::tail_plain::<J, W>,
             );
         }
     };
