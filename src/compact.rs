@@ -31,7 +31,7 @@
 //!
 //! Both are exactly the cases where a zero weight was meant to contribute nothing.
 
-use crate::error::{Error, Stream};
+use crate::error::{Error, Stream, check_len};
 use crate::streams::{Influences, JointIndex, MAX_INFLUENCES, Weight};
 
 #[cfg(feature = "alloc")]
@@ -158,10 +158,10 @@ pub fn compact_into<'o, J: JointIndex, W: Weight>(
         return Err(Error::SlotCountMismatch { joints: joints.len(), weights: weights.len() });
     }
     for (slot, (j, w)) in joints.iter().zip(weights.iter()).enumerate() {
-        check(Stream::Joints { slot }, n, j.len())?;
-        check(Stream::Weights { slot }, n, w.len())?;
+        check_len(Stream::Joints { slot }, n, j.len())?;
+        check_len(Stream::Weights { slot }, n, w.len())?;
     }
-    check(Stream::Counts, n, counts.len())?;
+    check_len(Stream::Counts, n, counts.len())?;
     let (sj, sw) = (src.joint_planes(), src.weight_planes());
     for v in 0..n {
         let mut c = 0;
@@ -196,10 +196,6 @@ pub fn compact_into<'o, J: JointIndex, W: Weight>(
     // same order (so the same sums): still valid influences.
     let influences = Influences::from_validated(jp, wp, slots, n, src.max_joint());
     Ok(CompactInfluences { influences, counts })
-}
-
-fn check(stream: Stream, expected: usize, found: usize) -> Result<(), Error> {
-    if expected == found { Ok(()) } else { Err(Error::LengthMismatch { stream, expected, found }) }
 }
 
 /// Owned compacted influences: an [`InfluenceBuffer`] with each vertex's non-zero slots
@@ -263,7 +259,7 @@ impl<J: JointIndex, W: Weight> CompactBuffer<J, W> {
     /// per vertex.
     pub fn reordered(&self, order: &VertexOrder) -> Result<Self, Error> {
         let n = self.len();
-        order.check_len(n)?;
+        order.check_vertices(n)?;
         let slots = self.influences.slots();
         let mut joints = Vec::with_capacity(n * slots);
         let mut weights = Vec::with_capacity(n * slots);
@@ -391,8 +387,9 @@ impl VertexOrder {
         (1..=MAX_INFLUENCES).contains(&c).then(|| s[c - 1]..s[c])
     }
 
-    fn check_len(&self, found: usize) -> Result<(), Error> {
-        check(Stream::Permutation, found, self.len())
+    /// The order's own length against the `vertices` of what it is applied to.
+    fn check_vertices(&self, vertices: usize) -> Result<(), Error> {
+        check_len(Stream::Permutation, vertices, self.len())
     }
 
     /// `src` in the new order: `dst[new] = src[new_to_old[new]]`.
@@ -401,7 +398,7 @@ impl VertexOrder {
     /// [`Error::LengthMismatch`] ([`Stream::VertexData`]) unless `src` has one entry per
     /// vertex.
     pub fn apply<T: Copy>(&self, src: &[T]) -> Result<Vec<T>, Error> {
-        check(Stream::VertexData, self.len(), src.len())?;
+        check_len(Stream::VertexData, self.len(), src.len())?;
         Ok(self.new_to_old.iter().map(|&o| src[o as usize]).collect())
     }
 
@@ -411,8 +408,8 @@ impl VertexOrder {
     /// [`Error::LengthMismatch`] ([`Stream::VertexData`]) unless both have one entry per
     /// vertex. Nothing is written on error.
     pub fn apply_into<T: Copy>(&self, src: &[T], dst: &mut [T]) -> Result<(), Error> {
-        check(Stream::VertexData, self.len(), src.len())?;
-        check(Stream::VertexData, self.len(), dst.len())?;
+        check_len(Stream::VertexData, self.len(), src.len())?;
+        check_len(Stream::VertexData, self.len(), dst.len())?;
         for (d, &o) in dst.iter_mut().zip(&self.new_to_old) {
             *d = src[o as usize];
         }
@@ -425,8 +422,8 @@ impl VertexOrder {
     /// # Errors
     /// As [`apply_into`](Self::apply_into).
     pub fn restore_into<T: Copy>(&self, src: &[T], dst: &mut [T]) -> Result<(), Error> {
-        check(Stream::VertexData, self.len(), src.len())?;
-        check(Stream::VertexData, self.len(), dst.len())?;
+        check_len(Stream::VertexData, self.len(), src.len())?;
+        check_len(Stream::VertexData, self.len(), dst.len())?;
         for (d, &n) in dst.iter_mut().zip(&self.old_to_new) {
             *d = src[n as usize];
         }
@@ -438,7 +435,7 @@ impl VertexOrder {
     /// # Errors
     /// As [`apply`](Self::apply).
     pub fn apply_vec3(&self, src: &Vec3Planes<'_>) -> Result<Vec3Buffer, Error> {
-        check(Stream::VertexData, self.len(), src.len())?;
+        check_len(Stream::VertexData, self.len(), src.len())?;
         let mut out = Vec3Buffer::zeroed(self.len());
         let mut o = out.planes_mut();
         for (d, s) in o.planes_mut().into_iter().zip(src.planes()) {
@@ -452,7 +449,7 @@ impl VertexOrder {
     /// # Errors
     /// As [`apply`](Self::apply).
     pub fn apply_vec4(&self, src: &Vec4Planes<'_>) -> Result<Vec4Buffer, Error> {
-        check(Stream::VertexData, self.len(), src.len())?;
+        check_len(Stream::VertexData, self.len(), src.len())?;
         let mut out = Vec4Buffer::zeroed(self.len());
         let mut o = out.planes_mut();
         let [x, y, z] = src.xyz().planes();

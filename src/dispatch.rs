@@ -12,7 +12,7 @@ use crate::backend::simd128;
 #[cfg(target_arch = "x86_64")]
 use crate::backend::x86_64;
 use crate::compact::CompactInfluences;
-use crate::error::{Error, Stream};
+use crate::error::{Error, Stream, check_len};
 use crate::kernel::Job;
 use crate::palette::JointMatrix;
 use crate::streams::{
@@ -184,18 +184,9 @@ impl Backend {
         output: &mut SkinOutput<'_>,
         options: SkinOptions,
     ) -> Result<(), Error> {
-        if !self.is_available() {
-            return Err(Error::BackendUnavailable { backend: self.name() });
-        }
-        let mut job = job(palette, influences, input, output, options)?;
-        if job.len > 0 {
-            run(self, &mut job);
-        }
-        Ok(())
+        self.skin_counted(palette, influences, None, input, output, options)
     }
-}
 
-impl Backend {
     /// Skins compacted influences with this backend; [`Error::BackendUnavailable`] if it
     /// cannot run here. Otherwise exactly [`skin_compact`].
     ///
@@ -210,11 +201,26 @@ impl Backend {
         output: &mut SkinOutput<'_>,
         options: SkinOptions,
     ) -> Result<(), Error> {
+        let (plain, counts) = (influences.influences(), Some(influences.counts()));
+        self.skin_counted(palette, plain, counts, input, output, options)
+    }
+
+    /// [`Backend::skin`] and [`Backend::skin_compact`]: validate, then run the job with
+    /// its per-vertex counts (`None` for plain influences).
+    fn skin_counted<J: JointIndex, W: Weight>(
+        self,
+        palette: &[JointMatrix],
+        influences: &Influences<'_, J, W>,
+        counts: Option<&[u8]>,
+        input: &SkinInput<'_>,
+        output: &mut SkinOutput<'_>,
+        options: SkinOptions,
+    ) -> Result<(), Error> {
         if !self.is_available() {
             return Err(Error::BackendUnavailable { backend: self.name() });
         }
-        let mut job = job(palette, influences.influences(), input, output, options)?;
-        job.counts = Some(influences.counts());
+        let mut job = job(palette, influences, input, output, options)?;
+        job.counts = counts;
         if job.len > 0 {
             run(self, &mut job);
         }
@@ -330,10 +336,6 @@ pub fn skin_compact<J: JointIndex, W: Weight>(
     Backend::detect().skin_compact(palette, influences, input, output, options)
 }
 
-fn check(stream: Stream, expected: usize, found: usize) -> Result<(), Error> {
-    if expected == found { Ok(()) } else { Err(Error::LengthMismatch { stream, expected, found }) }
-}
-
 /// Validates a call and bundles it into a [`Job`]. Every check happens here, before
 /// any output is touched.
 fn job<'a, J: JointIndex, W: Weight>(
@@ -344,14 +346,14 @@ fn job<'a, J: JointIndex, W: Weight>(
     options: SkinOptions,
 ) -> Result<Job<'a, J, W>, Error> {
     let n = influences.len();
-    check(Stream::Positions, n, input.positions.len())?;
-    check(Stream::OutPositions, n, output.positions.len())?;
+    check_len(Stream::Positions, n, input.positions.len())?;
+    check_len(Stream::OutPositions, n, output.positions.len())?;
     let nrm = match (&output.normals, &input.normals) {
         (None, _) => None,
         (Some(_), None) => return Err(Error::MissingInput { stream: Stream::Normals }),
         (Some(o), Some(i)) => {
-            check(Stream::Normals, n, i.len())?;
-            check(Stream::OutNormals, n, o.len())?;
+            check_len(Stream::Normals, n, i.len())?;
+            check_len(Stream::OutNormals, n, o.len())?;
             Some(i.planes())
         }
     };
@@ -359,8 +361,8 @@ fn job<'a, J: JointIndex, W: Weight>(
         (None, _) => None,
         (Some(_), None) => return Err(Error::MissingInput { stream: Stream::Tangents }),
         (Some(o), Some(i)) => {
-            check(Stream::Tangents, n, i.len())?;
-            check(Stream::OutTangents, n, o.len())?;
+            check_len(Stream::Tangents, n, i.len())?;
+            check_len(Stream::OutTangents, n, o.len())?;
             let [x, y, z] = i.xyz().planes();
             Some([x, y, z, i.w()])
         }

@@ -320,3 +320,10 @@ impl fmt::Display for Error {
 }
 
 impl core::error::Error for Error {}
+
+/// `Ok` if `found == expected`, the length error for `stream` otherwise: the one length
+/// check every layer uses.
+#[inline]
+pub(crate) fn check_len(stream: Stream, expected: usize, found: usize) -> Result<(), Error> {
+    if found == expected { Ok(()) } else { Err(Error::LengthMismatch { stream, expected, found }) }
+}

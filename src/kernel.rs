@@ -196,19 +196,14 @@ pub(crate) const COMPACT_SLOTS: usize = 4;
 /// backend's block, so the slots each vertex blends are the same on every backend: the
 /// bits are too.
 pub(crate) fn select<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W>) {
-    if job.counts.is_none() {
-        return select_plain(e, job);
-    }
-    if job.slots <= COMPACT_SLOTS {
-        return select_plain(e, job);
-    }
-    let Some(counts) = job.counts.take() else { return };
-    let n = job.len.min(counts.len());
-    let slots = job.slots;
-    let count = |at: usize| {
-        let g = &counts[at..(at + GROUP).min(n)];
-        usize::from(g.iter().fold(1, |m, &c| m.max(c))).min(slots)
+    // Up to `COMPACT_SLOTS`, `select_plain` reaches `run_compact`, which reads the counts.
+    let counts = match job.counts {
+        Some(c) if job.slots > COMPACT_SLOTS => c,
+        _ => return select_plain(e, job),
     };
+    job.counts = None;
+    let (n, slots) = (job.len, job.slots);
+    let count = |at: usize| group_count(counts, at, n, slots);
     let mut at = 0;
     let mut k = if n > 0 { count(0) } else { 0 };
     while at < n {
@@ -228,34 +223,39 @@ pub(crate) fn select<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_,
     }
 }
 
+/// The slot count of the group of [`GROUP`] vertices starting at `at` (of `n`): the
+/// largest of its vertices' counts, clamped to `1..=slots` (validated counts already
+/// are; the clamp keeps the dispatch total).
+#[inline(always)]
+fn group_count(counts: &[u8], at: usize, n: usize, slots: usize) -> usize {
+    let g = counts.get(at..(at + GROUP).min(n)).unwrap_or_default();
+    usize::from(g.iter().fold(1, |m, &c| m.max(c))).min(slots)
+}
+
 /// Picks the monomorphised instance for a plain job's slot count and streams.
 fn select_plain<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W>) {
+    // `streams!(call, K)` or `streams!(call_compact)`: the instance for the job's streams.
     macro_rules! streams {
-        ($k:literal) => {
+        ($f:ident $(, $k:literal)?) => {
             match (job.nrm.is_some(), job.tan.is_some()) {
-                (false, false) => e.call::<J, W, $k, false, false>(job),
-                (true, false) => e.call::<J, W, $k, true, false>(job),
-                (false, true) => e.call::<J, W, $k, false, true>(job),
-                (true, true) => e.call::<J, W, $k, true, true>(job),
+                (false, false) => e.$f::<J, W, $($k,)? false, false>(job),
+                (true, false) => e.$f::<J, W, $($k,)? true, false>(job),
+                (false, true) => e.$f::<J, W, $($k,)? false, true>(job),
+                (true, true) => e.$f::<J, W, $($k,)? true, true>(job),
             }
         };
     }
     match job.slots {
         // One slot keeps an instance of its own: inside the compacted instance, beside
         // the other slot counts' loops, it ran 0.89–0.95× (ARCHITECTURE.md).
-        1 => streams!(1),
+        1 => streams!(call, 1),
         // Two to four slots: the compacted instance runs plain jobs too (one run of
         // `slots` slots), so each of those block loops is compiled once per backend.
-        2..=COMPACT_SLOTS => match (job.nrm.is_some(), job.tan.is_some()) {
-            (false, false) => e.call_compact::<J, W, false, false>(job),
-            (true, false) => e.call_compact::<J, W, true, false>(job),
-            (false, true) => e.call_compact::<J, W, false, true>(job),
-            (true, true) => e.call_compact::<J, W, true, true>(job),
-        },
-        5 => streams!(5),
-        6 => streams!(6),
-        7 => streams!(7),
-        _ => streams!(8),
+        2..=COMPACT_SLOTS => streams!(call_compact),
+        5 => streams!(call, 5),
+        6 => streams!(call, 6),
+        7 => streams!(call, 7),
+        _ => streams!(call, 8),
     }
 }
 
@@ -357,13 +357,7 @@ pub(crate) fn run_compact<S: Simd, J: JointIndex, W: Weight, const N: bool, cons
     let full = n - n % S::LANES;
     let (palette, renormalize, slots) = (job.palette, job.renormalize, job.slots);
     let counts = job.counts.take();
-    let count = |at: usize| match counts {
-        None => slots,
-        Some(c) => {
-            let g = c.get(at..(at + GROUP).min(n)).unwrap_or_default();
-            usize::from(g.iter().fold(1, |m, &c| m.max(c))).min(slots)
-        }
-    };
+    let count = |at: usize| counts.map_or(slots, |c| group_count(c, at, n, slots));
     {
         let p = &mut Planes::new(job);
         let mut at = 0;

@@ -66,19 +66,13 @@
 use alloc::vec::Vec;
 use glam::{Affine3A, Mat3A, Mat4, Quat, Vec3, Vec3A};
 
-use crate::error::{Error, Stream};
+use crate::error::{Error, Stream, check_len};
 use crate::math::{axis_angle, rotation_about_point};
 use crate::palette::JointMatrix;
 
 /// The largest number of joints a skeleton may have: every joint must be addressable by
 /// a `u16` parent index (and a `u16` joint index in the influence planes).
 pub const MAX_JOINTS: usize = 65536;
-
-/// `Ok` if `found == expected`, the length error for `stream` otherwise.
-#[inline]
-fn check_len(stream: Stream, expected: usize, found: usize) -> Result<(), Error> {
-    if found == expected { Ok(()) } else { Err(Error::LengthMismatch { stream, expected, found }) }
-}
 
 /// Checks a joint hierarchy: at most [`MAX_JOINTS`] joints, and every parent a joint
 /// that comes before its child.

@@ -16,7 +16,7 @@
 use alloc::vec::Vec;
 use glam::{Vec3, Vec4};
 
-use crate::error::{Error, Stream};
+use crate::error::{Error, Stream, check_len};
 
 /// The largest number of influence slots per vertex.
 pub const MAX_INFLUENCES: usize = 8;
@@ -298,10 +298,6 @@ impl<'a> Vec4PlanesMut<'a> {
         }
         Ok(())
     }
-}
-
-fn check_len(stream: Stream, expected: usize, found: usize) -> Result<(), Error> {
-    if expected == found { Ok(()) } else { Err(Error::LengthMismatch { stream, expected, found }) }
 }
 
 /// Where the planes of one owned buffer start inside its single allocation.

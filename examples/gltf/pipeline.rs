@@ -714,34 +714,35 @@ impl Job<'_> {
                 .map_err(e)?;
         infl.normalize();
         let compact = CompactBuffer::new(&infl.view());
-        let histogram = compact.view().histogram();
-        if self.mode == Mode::Reorder {
-            return self.run_reordered(&infl, &compact, J::NAME, W::NAME);
-        }
-        let pos = Vec3Buffer::from_interleaved(self.pos);
-        let mut out = Vec3Buffer::zeroed(self.pos.len());
-        let nrm = self.nrm.map(Vec3Buffer::from_interleaved);
-        let mut out_n = self.nrm.map(|n| Vec3Buffer::zeroed(n.len()));
-        let tan = self.tan.map(Vec4Buffer::from_interleaved);
-        let mut out_t = self.tan.map(|t| Vec4Buffer::zeroed(t.len()));
-        let mut input = SkinInput::new(pos.planes());
-        let mut output = SkinOutput::new(out.planes_mut());
-        if let (Some(n), Some(o)) = (&nrm, &mut out_n) {
-            input = input.with_normals(n.planes());
-            output = output.with_normals(o.planes_mut());
-        }
-        if let (Some(t), Some(o)) = (&tan, &mut out_t) {
-            input = input.with_tangents(t.planes());
-            output = output.with_tangents(o.planes_mut());
-        }
         let options = SkinOptions::default();
-        match self.mode {
-            Mode::Plain => skinning::skin(self.palette, &infl.view(), &input, &mut output, options),
-            _ => {
-                skinning::skin_compact(self.palette, &compact.view(), &input, &mut output, options)
+        let (positions, normals, tangents) = match self.mode {
+            Mode::Plain => skin_streams(self.pos, self.nrm, self.tan, |i, o| {
+                skinning::skin(self.palette, &infl.view(), i, o, options)
+            })
+            .map_err(e)?,
+            Mode::Compact => skin_streams(self.pos, self.nrm, self.tan, |i, o| {
+                skinning::skin_compact(self.palette, &compact.view(), i, o, options)
+            })
+            .map_err(e)?,
+            // What an importer stores: the vertices sorted by count. The inputs are put
+            // in that order, the outputs back in the accessor's.
+            Mode::Reorder => {
+                let order = VertexOrder::by_count(compact.counts()).map_err(e)?;
+                let sorted = compact.reordered(&order).map_err(e)?;
+                let pos = order.apply(self.pos).map_err(e)?;
+                let nrm = self.nrm.map(|n| order.apply(n)).transpose().map_err(e)?;
+                let tan = self.tan.map(|t| order.apply(t)).transpose().map_err(e)?;
+                let (p, n, t) = skin_streams(&pos, nrm.as_deref(), tan.as_deref(), |i, o| {
+                    skinning::skin_compact(self.palette, &sorted.view(), i, o, options)
+                })
+                .map_err(e)?;
+                (
+                    restore(&order, &p).map_err(e)?,
+                    n.map(|n| restore(&order, &n)).transpose().map_err(e)?,
+                    t.map(|t| restore(&order, &t)).transpose().map_err(e)?,
+                )
             }
-        }
-        .map_err(e)?;
+        };
         Ok(Skinned {
             node: 0,
             mesh: 0,
@@ -751,34 +752,33 @@ impl Job<'_> {
             influences: infl.slots(),
             joint_type: J::NAME,
             weight_type: W::NAME,
-            positions: out.to_interleaved(),
-            normals: out_n.map(|b| b.to_interleaved()),
-            tangents: out_t.map(|b| b.to_interleaved()),
+            positions,
+            normals,
+            tangents,
             triangles: None,
-            histogram,
+            histogram: compact.view().histogram(),
         })
     }
+}
 
-    /// [`Mode::Reorder`]: the primitive's vertices sorted by count (what an importer
-    /// stores), skinned, and the outputs put back in the accessor's order.
-    fn run_reordered<J: JointIndex, W: Weight>(
-        &self,
-        infl: &InfluenceBuffer<J, W>,
-        compact: &CompactBuffer<J, W>,
-        joint_type: &'static str,
-        weight_type: &'static str,
-    ) -> Result<Skinned, String> {
-        let e = |e: skinning::Error| e.to_string();
-        let order = VertexOrder::by_count(compact.counts()).map_err(e)?;
-        let sorted = compact.reordered(&order).map_err(e)?;
-        let pos = Vec3Buffer::from_interleaved(&order.apply(self.pos).map_err(e)?);
-        let mut out = Vec3Buffer::zeroed(self.pos.len());
-        let nrm = self.nrm.map(|n| order.apply(n).map(|n| Vec3Buffer::from_interleaved(&n)));
-        let nrm = nrm.transpose().map_err(e)?;
-        let mut out_n = self.nrm.map(|n| Vec3Buffer::zeroed(n.len()));
-        let tan = self.tan.map(|t| order.apply(t).map(|t| Vec4Buffer::from_interleaved(&t)));
-        let tan = tan.transpose().map_err(e)?;
-        let mut out_t = self.tan.map(|t| Vec4Buffer::zeroed(t.len()));
+/// Skinned streams of a primitive, interleaved as glTF stores them.
+type Streams = (Vec<[f32; 3]>, Option<Vec<[f32; 3]>>, Option<Vec<[f32; 4]>>);
+
+/// Deinterleaves the bind-pose streams, skins them with `skin` (the call of the chosen
+/// path) and interleaves the outputs.
+fn skin_streams(
+    pos: &[[f32; 3]],
+    nrm: Option<&[[f32; 3]]>,
+    tan: Option<&[[f32; 4]]>,
+    skin: impl FnOnce(&SkinInput<'_>, &mut SkinOutput<'_>) -> Result<(), skinning::Error>,
+) -> Result<Streams, skinning::Error> {
+    let pos = Vec3Buffer::from_interleaved(pos);
+    let mut out = Vec3Buffer::zeroed(pos.len());
+    let nrm = nrm.map(Vec3Buffer::from_interleaved);
+    let mut out_n = nrm.as_ref().map(|n| Vec3Buffer::zeroed(n.len()));
+    let tan = tan.map(Vec4Buffer::from_interleaved);
+    let mut out_t = tan.as_ref().map(|t| Vec4Buffer::zeroed(t.len()));
+    {
         let mut input = SkinInput::new(pos.planes());
         let mut output = SkinOutput::new(out.planes_mut());
         if let (Some(n), Some(o)) = (&nrm, &mut out_n) {
@@ -789,44 +789,16 @@ impl Job<'_> {
             input = input.with_tangents(t.planes());
             output = output.with_tangents(o.planes_mut());
         }
-        skinning::skin_compact(
-            self.palette,
-            &sorted.view(),
-            &input,
-            &mut output,
-            SkinOptions::default(),
-        )
-        .map_err(e)?;
-        let restore = |v: Vec<[f32; 3]>| -> Result<Vec<[f32; 3]>, String> {
-            let mut d = v.clone();
-            order.restore_into(&v, &mut d).map_err(e)?;
-            Ok(d)
-        };
-        let tangents = match out_t {
-            Some(b) => {
-                let v = b.to_interleaved();
-                let mut d = v.clone();
-                order.restore_into(&v, &mut d).map_err(e)?;
-                Some(d)
-            }
-            None => None,
-        };
-        Ok(Skinned {
-            node: 0,
-            mesh: 0,
-            primitive: 0,
-            skin: 0,
-            joints: self.palette.len(),
-            influences: infl.slots(),
-            joint_type,
-            weight_type,
-            positions: restore(out.to_interleaved())?,
-            normals: out_n.map(|b| restore(b.to_interleaved())).transpose()?,
-            tangents,
-            triangles: None,
-            histogram: compact.view().histogram(),
-        })
+        skin(&input, &mut output)?;
     }
+    Ok((out.to_interleaved(), out_n.map(|b| b.to_interleaved()), out_t.map(|b| b.to_interleaved())))
+}
+
+/// Per-vertex values of a reordered primitive back in the original vertex order.
+fn restore<T: Copy>(order: &VertexOrder, v: &[T]) -> Result<Vec<T>, skinning::Error> {
+    let mut d = v.to_vec();
+    order.restore_into(v, &mut d)?;
+    Ok(d)
 }
 
 /// The glTF component type names the example prints.

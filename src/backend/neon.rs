@@ -69,11 +69,7 @@ fn entry<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>
     s: Neon,
     job: &mut Job<'_, J, W>,
 ) {
-    crate::kernel::run::<Neon, J, W, K, N, T>(
-        s,
-        job,
-        crate::backend::scalar::tail::<J, W, K, N, T>,
-    );
+    crate::kernel::run::<Neon, J, W, K, N, T>(s, job, crate::backend::scalar::tail::<J, W>);
 }
 
 /// The compacted-job instance ([`crate::kernel::run_compact`]).
@@ -82,11 +78,7 @@ fn entry_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
     s: Neon,
     job: &mut Job<'_, J, W>,
 ) {
-    crate::kernel::run_compact::<Neon, J, W, N, T>(
-        s,
-        job,
-        crate::backend::scalar::tail_plain::<J, W>,
-    );
+    crate::kernel::run_compact::<Neon, J, W, N, T>(s, job, crate::backend::scalar::tail::<J, W>);
 }
 
 /// 4×4 transpose of `[a, b, c, d]` (rows) into columns. Takes the token as proof of

@@ -69,11 +69,7 @@ fn entry<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>
     s: Portable,
     job: &mut Job<'_, J, W>,
 ) {
-    crate::kernel::run::<Portable, J, W, K, N, T>(
-        s,
-        job,
-        crate::backend::scalar::tail::<J, W, K, N, T>,
-    );
+    crate::kernel::run::<Portable, J, W, K, N, T>(s, job, crate::backend::scalar::tail::<J, W>);
 }
 
 /// The compacted-job instance ([`crate::kernel::run_compact`]).
@@ -84,7 +80,7 @@ fn entry_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
     crate::kernel::run_compact::<Portable, J, W, N, T>(
         s,
         job,
-        crate::backend::scalar::tail_plain::<J, W>,
+        crate::backend::scalar::tail::<J, W>,
     );
 }
 

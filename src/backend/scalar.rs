@@ -18,8 +18,9 @@ impl Scalar {
     }
 }
 
-/// The partial last block of a SIMD backend's job: this backend's instance for the
-/// same slot count and streams, which computes the same bits (the contract).
+/// The partial last block of a SIMD backend's job, handed over as a plain job (for a
+/// compacted job, with its group's slot count): this backend's instance for that slot
+/// count and those streams, which computes the same bits (the contract).
 #[cfg_attr(
     not(any(
         target_arch = "x86_64",
@@ -29,24 +30,7 @@ impl Scalar {
     )),
     expect(dead_code, reason = "only the SIMD backends have a partial block")
 )]
-pub(crate) fn tail<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
-    job: &mut Job<'_, J, W>,
-) {
-    Scalar.call::<J, W, K, N, T>(job);
-}
-
-/// The partial last block of a SIMD backend's compacted job: a plain job whose slot
-/// count is its group's, through this backend's instance for that count.
-#[cfg_attr(
-    not(any(
-        target_arch = "x86_64",
-        target_arch = "aarch64",
-        all(target_arch = "wasm32", target_feature = "simd128"),
-        feature = "nightly"
-    )),
-    expect(dead_code, reason = "only the SIMD backends have a partial block")
-)]
-pub(crate) fn tail_plain<J: JointIndex, W: Weight>(job: &mut Job<'_, J, W>) {
+pub(crate) fn tail<J: JointIndex, W: Weight>(job: &mut Job<'_, J, W>) {
     kernel::select(Scalar, job);
 }
 

@@ -66,11 +66,7 @@ fn entry<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>
     s: Simd128,
     job: &mut Job<'_, J, W>,
 ) {
-    crate::kernel::run::<Simd128, J, W, K, N, T>(
-        s,
-        job,
-        crate::backend::scalar::tail::<J, W, K, N, T>,
-    );
+    crate::kernel::run::<Simd128, J, W, K, N, T>(s, job, crate::backend::scalar::tail::<J, W>);
 }
 
 /// The compacted-job instance ([`crate::kernel::run_compact`]).
@@ -78,11 +74,7 @@ fn entry_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
     s: Simd128,
     job: &mut Job<'_, J, W>,
 ) {
-    crate::kernel::run_compact::<Simd128, J, W, N, T>(
-        s,
-        job,
-        crate::backend::scalar::tail_plain::<J, W>,
-    );
+    crate::kernel::run_compact::<Simd128, J, W, N, T>(s, job, crate::backend::scalar::tail::<J, W>);
 }
 
 /// 4×4 transpose of `[a, b, c, d]` (rows) into columns. Shuffles only move bits.

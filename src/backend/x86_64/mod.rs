@@ -106,7 +106,7 @@ macro_rules! token_entry {
             crate::kernel::run::<$token, J, W, K, N, T>(
                 s,
                 job,
-                crate::backend::scalar::tail::<J, W, K, N, T>,
+                crate::backend::scalar::tail::<J, W>,
             );
         }
 
@@ -119,7 +119,7 @@ macro_rules! token_entry {
             crate::kernel::run_compact::<$token, J, W, N, T>(
                 s,
                 job,
-                crate::backend::scalar::tail_plain::<J, W>,
+                crate::backend::scalar::tail::<J, W>,
             );
         }
     };
