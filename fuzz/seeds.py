@@ -479,9 +479,101 @@ def conversions_cases():
     return {name: conversions_seed(**c) for name, c in cases.items()}
 
 
+# ---------------------------------------------------------------- compact
+
+COMPACT_WEIGHTS = {"f32": 0, "unorm8": 1, "unorm16": 2}
+
+
+def compact_seed(
+    *,
+    joints="u8",
+    weights="f32",
+    slots=4,
+    joint_count=16,
+    normals=False,
+    tangents=False,
+    renormalize=False,
+    kept=None,
+    counts=None,
+    perm=None,
+    indices=(),
+    n=None,
+):
+    """One input of the `compact` target. `kept[v]` lists the slots of vertex v whose
+    weight is non-zero (the rest get a byte below 128, i.e. weight 0); `counts` are the
+    caller counts (default: the true counts), `perm` the raw permutation (default: the
+    identity), `indices` the u16 index buffer."""
+    kept = kept if kept is not None else [[0]]
+    n = len(kept) if n is None else n
+    out = bytearray()
+    out += u8(JOINT_TYPES[joints] | (COMPACT_WEIGHTS[weights] << 1))
+    out += u8(n)
+    out += u8(slots - 1)
+    out += u8(joint_count - 1)
+    out += u8((1 if normals else 0) | (2 if tangents else 0) | (4 if renormalize else 0))
+    for m in range(3):
+        rows = rotation_z(0.3 + m, (m, -m, 0.5 * m))
+        for row in rows:
+            for v in row:
+                out += small(v)
+    enc = u16 if joints == "u16" else u8
+    for k in range(slots):
+        for v in range(n):
+            out += enc((v * 7 + k * 3) % joint_count)
+    for k in range(slots):
+        for v in range(n):
+            on = k in kept[v % len(kept)]
+            out += u8(128 + 1 + (v + k * 37) % 127 if on else (v + k) % 128)
+    true_counts = [max(1, len(kept[v % len(kept)])) for v in range(n)]
+    for c in counts if counts is not None else true_counts:
+        out += u8(c)
+    for p_ in perm if perm is not None else range(n):
+        out += u8(p_)
+    out += u8(len(indices))
+    for i in indices:
+        out += u16(i)
+    for plane in range(7):
+        for v in range(n):
+            out += small(((v * 13 + plane * 5) % 61) / 8.0 - 3.0)
+    return bytes(out)
+
+
+def compact_cases():
+    cases = {}
+    # A CesiumMan-like mix: 1 to 4 non-zero slots, spread so 16-vertex groups differ.
+    mixed = [[0], [0, 1], [0, 2, 3], [1, 3], [0, 1, 2, 3], [2], [0, 1], [1, 2, 3]]
+    for jt in ("u8", "u16"):
+        for wt in ("f32", "unorm8", "unorm16"):
+            cases[f"mixed-{jt}-{wt}"] = dict(joints=jt, weights=wt, kept=mixed * 5, normals=True)
+    # Long runs of one count (what reordering produces) and group boundaries.
+    cases["runs"] = dict(kept=[[0]] * 16 + [[0, 1]] * 16 + [[0, 1, 2]] * 16 + [[0, 1, 2, 3]] * 17)
+    cases["eight-slots"] = dict(slots=8, kept=[[0, 7], [1, 2, 3, 4, 5], list(range(8)), [6]] * 9,
+                                normals=True, tangents=True, renormalize=True)
+    cases["all-zero"] = dict(kept=[[]] * 20)
+    cases["tail"] = dict(slots=3, kept=[[0, 1, 2], [2]] * 9 + [[1]], tangents=True)
+    cases["one-vertex"] = dict(slots=1, kept=[[0]])
+    cases["empty"] = dict(kept=[[0]], n=0)
+    # Bad input: counts out of range, a weight beyond its count, a non-permutation,
+    # indices past the vertex count.
+    cases["count-zero"] = dict(kept=mixed, counts=[1, 2, 0, 2, 4, 1, 2, 3])
+    cases["count-too-big"] = dict(slots=2, kept=[[0], [1]] * 4, counts=[1, 3] * 4)
+    cases["weight-beyond-count"] = dict(kept=mixed, counts=[1, 1, 3, 2, 4, 1, 2, 3])
+    cases["not-a-permutation"] = dict(kept=mixed, perm=[0, 1, 2, 3, 4, 5, 6, 6])
+    cases["perm-out-of-range"] = dict(kept=mixed, perm=[0, 1, 2, 3, 4, 5, 6, 200])
+    cases["reversed"] = dict(kept=mixed * 2, perm=list(range(15, -1, -1)))
+    cases["indices"] = dict(kept=mixed, indices=[0, 7, 3, 3, 1, 6])
+    cases["index-out-of-range"] = dict(kept=mixed, indices=[0, 7, 8, 2])
+    return {name: compact_seed(**c) for name, c in cases.items()}
+
+
 # ---------------------------------------------------------------- main
 
-TARGETS = {"skin": skin_cases, "skeleton": skeleton_cases, "conversions": conversions_cases}
+TARGETS = {
+    "skin": skin_cases,
+    "skeleton": skeleton_cases,
+    "conversions": conversions_cases,
+    "compact": compact_cases,
+}
 
 
 def main():

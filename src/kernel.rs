@@ -228,8 +228,12 @@ pub(crate) fn select<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_,
 /// are; the clamp keeps the dispatch total).
 #[inline(always)]
 fn group_count(counts: &[u8], at: usize, n: usize, slots: usize) -> usize {
-    let g = counts.get(at..(at + GROUP).min(n)).unwrap_or_default();
-    usize::from(g.iter().fold(1, |m, &c| m.max(c))).min(slots)
+    // A whole group as a fixed-size array: its maximum compiles to a vector reduction.
+    let max = match counts.get(at..).and_then(|c| c.first_chunk::<GROUP>()) {
+        Some(g) if at + GROUP <= n => g.iter().fold(1, |m, &c| m.max(c)),
+        _ => counts.get(at..n).unwrap_or_default().iter().fold(1, |m, &c| m.max(c)),
+    };
+    usize::from(max).min(slots)
 }
 
 /// Picks the monomorphised instance for a plain job's slot count and streams.
@@ -343,10 +347,10 @@ pub(crate) fn run<
 }
 
 /// A compacted job of at most [`COMPACT_SLOTS`] slots in one pass: each group of
-/// [`GROUP`] vertices runs its full blocks with the group's largest count (one
-/// predicted branch per group), and the partial last block goes to `tail` as a plain
-/// job with its group's count. The same groups as [`select`]'s stretches, so the same
-/// slots per vertex and the same bits.
+/// [`GROUP`] vertices runs its full blocks with the group's largest count (one branch
+/// and one block-loop set-up per stretch of consecutive groups with one count), and the
+/// partial last block goes to `tail` as a plain job with its group's count. The same
+/// groups as [`select`]'s stretches, so the same slots per vertex and the same bits.
 #[inline(always)]
 pub(crate) fn run_compact<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: bool>(
     s: S,
@@ -360,17 +364,25 @@ pub(crate) fn run_compact<S: Simd, J: JointIndex, W: Weight, const N: bool, cons
     let count = |at: usize| counts.map_or(slots, |c| group_count(c, at, n, slots));
     {
         let p = &mut Planes::new(job);
-        let mut at = 0;
+        let (mut at, mut c) = (0, count(0));
         while at < full {
-            // A plain job is one run; a compacted one a run per group.
-            let end = if counts.is_some() { (at + GROUP).min(full) } else { full };
-            match count(at) {
+            // A plain job is one run; a compacted one a run per stretch of consecutive
+            // groups with one count (one set-up of the block loop per stretch).
+            let mut end = at;
+            let next = loop {
+                end = if counts.is_some() { (end + GROUP).min(full) } else { full };
+                let next = if end < full { count(end) } else { c };
+                if end == full || next != c {
+                    break next;
+                }
+            };
+            match c {
                 1 => blocks::<S, J, W, 1, N, T>(s, palette, p, at, end, renormalize),
                 2 => blocks::<S, J, W, 2, N, T>(s, palette, p, at, end, renormalize),
                 3 => blocks::<S, J, W, 3, N, T>(s, palette, p, at, end, renormalize),
                 _ => blocks::<S, J, W, COMPACT_SLOTS, N, T>(s, palette, p, at, end, renormalize),
             }
-            at = end;
+            (at, c) = (end, next);
         }
     }
     if full < n {

@@ -6,6 +6,10 @@
 #   benches/ab/ab.sh [REV] -- N ROUNDS BACKENDS KS LAYOUT STREAMS [q]
 #   benches/ab/ab.sh HEAD -- 10000 15 avx2,sse2 1,4,8 staggered p,pn
 #   benches/ab/ab.sh HEAD~1 -- 10000 11 avx2 1 staggered p,pn q     # u8 + Unorm16
+#   AB_COUNTS=counts.bin benches/ab/ab.sh HEAD -- 3273 15 avx2 4 staggered pn  # compacted
+# AB_COUNTS names a file of one count byte per vertex (repeated to N): slots past a
+# vertex's count get weight 0, and both revisions run `CompactBuffer` + `skin_compact`.
+# Only the skinning loop is timed (view and compaction set-up are outside the clock).
 # LAYOUT: staggered (planes 340 bytes apart modulo 4 KiB) or aligned (every plane at
 # the same page offset). The run is pinned with `taskset -c 1` when taskset exists.
 # Every cell checks that both revisions give the same bits before it is timed; a

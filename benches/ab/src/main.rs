@@ -1,6 +1,5 @@
 //! Same-process A/B of this checkout against an earlier revision (`skinning_old`); run
 //! through `benches/ab/ab.sh`, which says what the arguments mean.
-use std::time::Instant;
 
 struct Rng(u64);
 impl Rng {
@@ -60,11 +59,15 @@ fn data(n: usize, k: usize, aligned: bool, seed: u64) -> Data {
     }
     let mut j16 = vec![vec![0u16; n]; k];
     let mut wf = vec![vec![0f32; n]; k];
+    // AB_COUNTS: a file of one count byte per vertex (repeated to n); slots past a
+    // vertex's count get weight 0, and the run goes through compaction + skin_compact.
+    let pattern = std::env::var("AB_COUNTS").ok().map(|f| std::fs::read(f).unwrap());
     for i in 0..n {
         let mut s = 0.0;
+        let c = pattern.as_ref().map_or(k, |p| (p[i % p.len()] as usize).clamp(1, k));
         for s_ in 0..k {
             j16[s_][i] = (r.next() % bones as u64) as u16;
-            wf[s_][i] = r.f() + 0.01;
+            wf[s_][i] = if s_ < c { r.f() + 0.01 } else { 0.0 };
             s += wf[s_][i];
         }
         for s_ in 0..k {
@@ -78,6 +81,7 @@ fn data(n: usize, k: usize, aligned: bool, seed: u64) -> Data {
         let mut s: i64 = 0;
         for s_ in 1..k {
             let q = (wf[s_][i] * 65535.0).round() as i64;
+            let q = if wf[s_][i] == 0.0 { 0 } else { q.max(1) };
             wq[s_][i] = q as u16;
             s += q;
         }
@@ -112,7 +116,7 @@ macro_rules! engine {
                 normals: bool,
                 q: bool,
                 reps: usize,
-            ) {
+            ) -> f64 {
                 let n = d.n;
                 let st = d.stride;
                 let (inp, out) = d.buf.split_at_mut(6 * st);
@@ -139,15 +143,43 @@ macro_rules! engine {
                     let w: Vec<&[Unorm16]> =
                         d.wq.iter().map(|v| bytemuck::cast_slice(&v[..])).collect();
                     let inf = Influences::new(&j, &w, 64, WeightSumPolicy::DEFAULT).unwrap();
-                    for _ in 0..reps {
-                        b.skin(&rd.pal, &inf, &input, &mut output, SkinOptions::default()).unwrap();
+                    if std::env::var_os("AB_COUNTS").is_some() {
+                        let c = CompactBuffer::new(&inf);
+                        let v = c.view();
+                        let t = std::time::Instant::now();
+                        for _ in 0..reps {
+                            b.skin_compact(&rd.pal, &v, &input, &mut output, SkinOptions::default())
+                                .unwrap();
+                        }
+                        t.elapsed().as_secs_f64()
+                    } else {
+                        let t = std::time::Instant::now();
+                        for _ in 0..reps {
+                            b.skin(&rd.pal, &inf, &input, &mut output, SkinOptions::default())
+                                .unwrap();
+                        }
+                        t.elapsed().as_secs_f64()
                     }
                 } else {
                     let j: Vec<&[u16]> = d.j16.iter().map(|v| &v[..]).collect();
                     let w: Vec<&[f32]> = d.wf.iter().map(|v| &v[..]).collect();
                     let inf = Influences::new(&j, &w, 64, WeightSumPolicy::DEFAULT).unwrap();
-                    for _ in 0..reps {
-                        b.skin(&rd.pal, &inf, &input, &mut output, SkinOptions::default()).unwrap();
+                    if std::env::var_os("AB_COUNTS").is_some() {
+                        let c = CompactBuffer::new(&inf);
+                        let v = c.view();
+                        let t = std::time::Instant::now();
+                        for _ in 0..reps {
+                            b.skin_compact(&rd.pal, &v, &input, &mut output, SkinOptions::default())
+                                .unwrap();
+                        }
+                        t.elapsed().as_secs_f64()
+                    } else {
+                        let t = std::time::Instant::now();
+                        for _ in 0..reps {
+                            b.skin(&rd.pal, &inf, &input, &mut output, SkinOptions::default())
+                                .unwrap();
+                        }
+                        t.elapsed().as_secs_f64()
                     }
                 }
             }
@@ -192,19 +224,17 @@ fn main() {
                 let a2: Vec<u32> = d.buf[6 * d.stride..].iter().map(|f| f.to_bits()).collect();
                 assert!(a1 == a2, "outputs differ {bn} K={k}");
                 // reps for ~2 ms
-                let t = Instant::now();
-                new::run(bnew, &rn, &mut d, nrm, q, 3);
-                let reps = ((0.002 / (t.elapsed().as_secs_f64() / 3.0)) as usize).max(1);
+                let t = new::run(bnew, &rn, &mut d, nrm, q, 3);
+                let reps = ((0.002 / (t / 3.0)) as usize).max(1);
                 let (mut rnew, mut rold, mut ratio) = (vec![], vec![], vec![]);
                 for r in 0..rounds {
                     let mut time = |which: bool, d: &mut Data| {
-                        let t = Instant::now();
-                        if which {
+                        let t = if which {
                             new::run(bnew, &rn, d, nrm, q, reps)
                         } else {
                             old::run(bold, &ro, d, nrm, q, reps)
-                        }
-                        (n * reps) as f64 / t.elapsed().as_secs_f64() / 1e6
+                        };
+                        (n * reps) as f64 / t / 1e6
                     };
                     let (x, y) = if r % 2 == 0 {
                         let x = time(true, &mut d);
