@@ -11,6 +11,7 @@
 //! cargo run --release --example bench_report                 # ~2 minutes
 //! cargo run --release --example bench_report -- --quick      # seconds (smoke run)
 //! SKINNING_MODELS=../shared/models cargo run --release --example bench_report -- --real  # real characters only
+//! cargo run --release --example bench_report -- --threads    # threads and bounds only
 //! cargo run --release --example bench_report -- --rounds 31 --out target/report
 //! benches/ozz-rs.sh run --release --example bench_report     # with ozz_rs (nightly)
 //! ```
@@ -445,6 +446,47 @@ fn round_ratio(r: &Results, a: Engine, b: Engine) -> Option<f64> {
     Some(q[q.len() / 2])
 }
 
+/// The "threads and bounds" section (issue 13): `skin` against `par_skin` (every core)
+/// at 100k and 1M, and against `skin` with the box of the positions at 10k and 1M;
+/// K = 4, P+N, the detected backend. `bandwidth` (the same bytes moved, no arithmetic,
+/// one thread) is the memory bound the scaling model in BENCHMARKS.md starts from.
+#[cfg(not(target_arch = "wasm32"))]
+fn threads_and_bounds(rounds: usize, quick: bool) -> String {
+    let best = Backend::detect();
+    let plain = Engine::Crate(best);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "Backend {}; {cores} cores (rayon's pool); K=4, P+N. Median M vertices/s; ratios are medians \
+         of per-round ratios.\n\n| vertices | engine | M/s | ÷ `skin` (1 thread) | `skin` ÷ bandwidth |\n|---:|---|---:|---:|---:|",
+        best.name()
+    );
+    let sizes: &[(usize, bool)] = if quick {
+        &[(10_000, true), (10_000, false)]
+    } else {
+        &[(10_000, true), (100_000, false), (1_000_000, false), (1_000_000, true), (10_000, false)]
+    };
+    for &(n, bounds) in sizes {
+        let other = if bounds { Engine::Bounded(best) } else { Engine::Parallel(best) };
+        let c = Config { n, slots: 4, streams: Streams::Pn, quantised: false };
+        let r = run_config(c, &[plain, other, Engine::Bandwidth], rounds);
+        let bw = round_ratio(&r, plain, Engine::Bandwidth).unwrap_or(f64::NAN);
+        for e in [plain, other] {
+            let ratio = round_ratio(&r, e, plain).unwrap_or(f64::NAN);
+            let _ = writeln!(
+                md,
+                "| {} | {} | {:.1} | **{ratio:.3}** | {} |",
+                thousands(n),
+                e.name(),
+                r.median(e).unwrap_or(f64::NAN),
+                if e == plain { format!("{:.2}", 1.0 / bw) } else { String::new() }
+            );
+        }
+    }
+    md
+}
+
 /// The "real characters" section: each character as stored (all slots), compacted,
 /// compacted and reordered, naive glam (and ozz_rs when built in), P+N, at its own
 /// size and repeated to about 100k vertices.
@@ -544,16 +586,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut rounds = 15;
     let mut quick = false;
     let mut real_only = false;
+    let mut threads_only = false;
     let mut out_dir = std::path::PathBuf::from("target/bench_report");
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--quick" => quick = true,
             "--real" => real_only = true,
+            "--threads" => threads_only = true,
             "--rounds" => rounds = args.next().and_then(|v| v.parse().ok()).ok_or("--rounds N")?,
             "--out" => out_dir = args.next().ok_or("--out DIR")?.into(),
             "-h" | "--help" => {
-                println!("usage: bench_report [--quick] [--real] [--rounds N] [--out DIR]");
+                println!(
+                    "usage: bench_report [--quick] [--real] [--threads] [--rounds N] [--out DIR]"
+                );
                 return Ok(());
             }
             other => return Err(format!("unknown argument {other:?} (try --help)").into()),
@@ -564,7 +610,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let sizes: &[usize] =
         if quick { &[1_000, 10_000] } else { &[1_000, 10_000, 100_000, 1_000_000] };
-    let sizes = if real_only { &[][..] } else { sizes };
+    let sizes = if real_only || threads_only { &[][..] } else { sizes };
     let mut configs: Vec<Config> = sizes
         .iter()
         .map(|&n| Config { n, slots: 4, streams: Streams::Pn, quantised: false })
@@ -577,7 +623,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (4, Streams::Pnt),
         (8, Streams::Pn),
     ];
-    if !quick && !real_only {
+    if !quick && !real_only && !threads_only {
         configs.extend(at_10k.map(|(slots, streams)| Config {
             n: 10_000,
             slots,
@@ -617,7 +663,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     md.push_str("\n### Goals (issue 4)\n\n");
     md.push_str(&goals(&results));
     #[cfg(not(target_arch = "wasm32"))]
-    if !quick || real_only {
+    if threads_only || !real_only {
+        md.push_str("\n### Threads and bounds\n\n");
+        md.push_str(&threads_and_bounds(rounds, quick));
+    }
+    #[cfg(not(target_arch = "wasm32"))]
+    if (!quick || real_only) && !threads_only {
         md.push_str("\n### Real characters\n\n");
         md.push_str(&real_characters(rounds)?);
     }

@@ -97,6 +97,35 @@ impl<'a, J: JointIndex, W: Weight> CompactInfluences<'a, J, W> {
         self.counts
     }
 
+    /// Vertices `range`, in O(1) and without re-validation (see
+    /// [`Influences::slice`]). The range must start on a multiple of [`GROUP`]: groups
+    /// are counted from a job's first vertex, so only then does the piece blend each
+    /// vertex with the slots the whole would, and give the same bits.
+    ///
+    /// # Errors
+    /// [`Error::RangeOutOfBounds`] if `range` is not within `0..len()`,
+    /// [`Error::UnalignedSplit`] if `range.start` is not a multiple of [`GROUP`].
+    pub fn slice(&self, range: core::ops::Range<usize>) -> Result<Self, Error> {
+        let influences = self.influences.slice(range.clone())?;
+        if !range.start.is_multiple_of(GROUP) {
+            return Err(Error::UnalignedSplit { at: range.start, group: GROUP });
+        }
+        Ok(Self { influences, counts: &self.counts[range] })
+    }
+
+    /// The vertices before `mid` and from `mid` on (see [`slice`](Self::slice)).
+    ///
+    /// # Errors
+    /// [`Error::RangeOutOfBounds`] if `mid > len()`, [`Error::UnalignedSplit`] unless
+    /// `mid` is a multiple of [`GROUP`] (or `len()`).
+    pub fn split_at(&self, mid: usize) -> Result<(Self, Self), Error> {
+        let head = self.slice(0..mid)?;
+        if mid == self.len() {
+            return Ok((head, Self { influences: self.influences.slice(mid..mid)?, counts: &[] }));
+        }
+        Ok((head, self.slice(mid..self.len())?))
+    }
+
     /// Number of vertices.
     pub fn len(&self) -> usize {
         self.counts.len()

@@ -11,6 +11,7 @@ use crate::backend::scalar::Scalar;
 use crate::backend::simd128;
 #[cfg(target_arch = "x86_64")]
 use crate::backend::x86_64;
+use crate::bounds::Aabb;
 use crate::compact::CompactInfluences;
 use crate::error::{Error, Stream, check_len};
 use crate::kernel::Job;
@@ -33,6 +34,18 @@ pub struct SkinInput<'a> {
 }
 
 impl<'a> SkinInput<'a> {
+    /// Vertices `range` of every stream, in O(1) (see [`Vec3Planes::slice`]).
+    ///
+    /// # Errors
+    /// [`Error::RangeOutOfBounds`] if `range` is not within every stream.
+    pub fn slice(&self, range: core::ops::Range<usize>) -> Result<Self, Error> {
+        Ok(Self {
+            positions: self.positions.slice(range.clone())?,
+            normals: self.normals.map(|n| n.slice(range.clone())).transpose()?,
+            tangents: self.tangents.map(|t| t.slice(range)).transpose()?,
+        })
+    }
+
     /// Positions only.
     pub fn new(positions: Vec3Planes<'a>) -> Self {
         Self { positions, normals: None, tangents: None }
@@ -61,12 +74,38 @@ pub struct SkinOutput<'a> {
     pub normals: Option<Vec3PlanesMut<'a>>,
     /// Skinned tangents (needs input tangents; w is copied unchanged).
     pub tangents: Option<Vec4PlanesMut<'a>>,
+    /// Where to write the box of the skinned positions, if wanted
+    /// ([`SkinOutput::with_bounds`]).
+    pub bounds: Option<&'a mut Aabb>,
 }
 
 impl<'a> SkinOutput<'a> {
+    /// The vertices before `mid` and from `mid` on of every stream, as two outputs that
+    /// can be written independently (a job system's pieces), in O(1). Neither piece
+    /// asks for a box: give each its own with [`SkinOutput::with_bounds`] and
+    /// [merge](Aabb::merge) them.
+    ///
+    /// # Errors
+    /// [`Error::RangeOutOfBounds`] if `mid` is past the end of a stream.
+    pub fn split_at(self, mid: usize) -> Result<(Self, Self), Error> {
+        let (p0, p1) = self.positions.split_at(mid)?;
+        let (n0, n1) = match self.normals.map(|n| n.split_at(mid)).transpose()? {
+            Some((a, b)) => (Some(a), Some(b)),
+            None => (None, None),
+        };
+        let (t0, t1) = match self.tangents.map(|t| t.split_at(mid)).transpose()? {
+            Some((a, b)) => (Some(a), Some(b)),
+            None => (None, None),
+        };
+        Ok((
+            Self { positions: p0, normals: n0, tangents: t0, bounds: None },
+            Self { positions: p1, normals: n1, tangents: t1, bounds: None },
+        ))
+    }
+
     /// Positions only.
     pub fn new(positions: Vec3PlanesMut<'a>) -> Self {
-        Self { positions, normals: None, tangents: None }
+        Self { positions, normals: None, tangents: None, bounds: None }
     }
 
     /// Adds normals.
@@ -78,6 +117,17 @@ impl<'a> SkinOutput<'a> {
     /// Adds tangents.
     pub fn with_tangents(mut self, tangents: Vec4PlanesMut<'a>) -> Self {
         self.tangents = Some(tangents);
+        self
+    }
+
+    /// Asks for the axis-aligned box of the skinned positions: a successful call sets
+    /// `*bounds` to the box of the positions it wrote (an error leaves it untouched).
+    /// The kernel tracks it in the registers it stores from, so there is no second pass
+    /// over the output; the policy (NaN skipped, zeros `+0.0`, empty box) is in
+    /// [`crate::bounds`]. Boxes of the pieces of a split job [merge](Aabb::merge) into
+    /// the box of the whole.
+    pub fn with_bounds(mut self, bounds: &'a mut Aabb) -> Self {
+        self.bounds = Some(bounds);
         self
     }
 }
@@ -224,6 +274,10 @@ impl Backend {
         if job.len > 0 {
             run(self, &mut job);
         }
+        let bounds = job.bounds;
+        if let (Some(out), Some(b)) = (&mut output.bounds, bounds) {
+            **out = b.canonical();
+        }
         Ok(())
     }
 }
@@ -338,7 +392,7 @@ pub fn skin_compact<J: JointIndex, W: Weight>(
 
 /// Validates a call and bundles it into a [`Job`]. Every check happens here, before
 /// any output is touched.
-fn job<'a, J: JointIndex, W: Weight>(
+pub(crate) fn job<'a, J: JointIndex, W: Weight>(
     palette: &'a [JointMatrix],
     influences: &Influences<'a, J, W>,
     input: &SkinInput<'a>,
@@ -376,7 +430,7 @@ fn job<'a, J: JointIndex, W: Weight>(
     let mut weights: [&[W]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
     joints[..influences.slots()].copy_from_slice(influences.joint_planes());
     weights[..influences.slots()].copy_from_slice(influences.weight_planes());
-    let SkinOutput { positions, normals, tangents } = output;
+    let SkinOutput { positions, normals, tangents, bounds } = output;
     Ok(Job {
         palette,
         joints,
@@ -391,6 +445,7 @@ fn job<'a, J: JointIndex, W: Weight>(
         out_pos: positions.planes_mut(),
         out_nrm: normals.as_mut().map(|o| o.planes_mut()),
         out_tan: tangents.as_mut().map(|o| o.planes_mut()),
+        bounds: bounds.is_some().then_some(Aabb::EMPTY),
     })
 }
 
@@ -466,7 +521,7 @@ fn detect() -> Backend {
 /// would compile its own copy of every backend's kernels (8 slot counts × 4 stream sets
 /// per backend and type pair). Funnelled through six concrete functions, the kernels
 /// are compiled once, in this crate, and callers only instantiate this small match.
-fn run<J: JointIndex, W: Weight>(b: Backend, job: &mut Job<'_, J, W>) {
+pub(crate) fn run<J: JointIndex, W: Weight>(b: Backend, job: &mut Job<'_, J, W>) {
     macro_rules! concrete {
         ($($j:ty, $w:ty;)*) => {$({
             // An item inside a generic function is not generic itself: it is compiled
@@ -475,8 +530,11 @@ fn run<J: JointIndex, W: Weight>(b: Backend, job: &mut Job<'_, J, W>) {
             fn concrete(b: Backend, job: &mut Job<'_, $j, $w>) {
                 run_concrete(b, job);
             }
-            if let Some(mut job) = job.retype::<$j, $w>() {
-                return concrete(b, &mut job);
+            if let Some(mut concrete_job) = job.retype::<$j, $w>() {
+                concrete(b, &mut concrete_job);
+                let bounds = concrete_job.bounds;
+                job.bounds = bounds;
+                return;
             }
         })*};
     }

@@ -219,6 +219,24 @@ pub enum Error {
         /// The number of vertices.
         vertices: usize,
     },
+    /// A sub-range of a view (`start..end`) does not lie within its `len` vertices.
+    RangeOutOfBounds {
+        /// The range's first vertex.
+        start: usize,
+        /// One past the range's last vertex.
+        end: usize,
+        /// The number of vertices of the view.
+        len: usize,
+    },
+    /// Compacted influences cut at a vertex that is not a multiple of
+    /// [`GROUP`](crate::compact::GROUP): the pieces would group their vertices
+    /// differently from the whole, so their bits could differ from one call's.
+    UnalignedSplit {
+        /// Where the cut was asked for.
+        at: usize,
+        /// The multiple it must be of.
+        group: usize,
+    },
 }
 
 impl fmt::Display for Stream {
@@ -315,11 +333,32 @@ impl fmt::Display for Error {
             Error::IndexOutOfRange { position, index, vertices } => {
                 write!(f, "index {position} is {index}, but there are only {vertices} vertices")
             }
+            Error::RangeOutOfBounds { start, end, len } => {
+                write!(
+                    f,
+                    "vertex range {start}..{end} is not within the {len} vertices of the view"
+                )
+            }
+            Error::UnalignedSplit { at, group } => write!(
+                f,
+                "compacted influences cut at vertex {at}, which is not a multiple of the {group}-vertex group"
+            ),
         }
     }
 }
 
 impl core::error::Error for Error {}
+
+/// `Ok` if `start..end` lies within `0..len`, [`Error::RangeOutOfBounds`] otherwise: the
+/// one check of every sub-range view.
+#[inline]
+pub(crate) fn check_range(start: usize, end: usize, len: usize) -> Result<(), Error> {
+    if start <= end && end <= len {
+        Ok(())
+    } else {
+        Err(Error::RangeOutOfBounds { start, end, len })
+    }
+}
 
 /// `Ok` if `found == expected`, the length error for `stream` otherwise: the one length
 /// check every layer uses.

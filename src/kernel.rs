@@ -59,6 +59,7 @@
 //! bounds-checked indexing (joint ranges were validated up front, so the checks never
 //! fail; they cost one predicted branch per influence).
 
+use crate::bounds::Aabb;
 use crate::compact::GROUP;
 use crate::lanes::{Gather, MAX_LANES, Simd};
 use crate::palette::JointMatrix;
@@ -83,6 +84,9 @@ pub(crate) struct Job<'a, J, W> {
     pub out_pos: [&'a mut [f32]; 3],
     pub out_nrm: Option<[&'a mut [f32]; 3]>,
     pub out_tan: Option<[&'a mut [f32]; 4]>,
+    /// The box of the positions written so far, when asked for (`None`: not computed).
+    /// Every run merges the box of its vertices into it (see [`crate::bounds`]).
+    pub bounds: Option<Aabb>,
 }
 
 impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
@@ -121,6 +125,7 @@ impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
                 .out_tan
                 .as_mut()
                 .map(|[a, b, c, d]| [&mut **a, &mut **b, &mut **c, &mut **d]),
+            bounds: self.bounds,
         })
     }
 }
@@ -132,7 +137,8 @@ impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
         self.range(from, len)
     }
 
-    /// The same job for vertices `from..to` only (`from ≤ to ≤ len`).
+    /// The same job for vertices `from..to` only (`from ≤ to ≤ len`), with an empty box
+    /// of its own when boxes are on (merge it back with [`Job::merge_bounds`]).
     pub(crate) fn range(&mut self, from: usize, to: usize) -> Job<'_, J, W> {
         // Slot planes past `slots` and absent streams are empty: they stay empty.
         fn cut<T>(from: usize, to: usize) -> impl Fn(&[T]) -> &[T] {
@@ -158,6 +164,88 @@ impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
             out_tan: self.out_tan.as_mut().map(|[a, b, c, d]| {
                 [&mut a[from..to], &mut b[from..to], &mut c[from..to], &mut d[from..to]]
             }),
+            bounds: self.bounds.map(|_| Aabb::EMPTY),
+        }
+    }
+
+    /// The job cut in two at vertex `mid` (`mid ≤ len`): the pieces own disjoint parts
+    /// of the outputs, so they can run at once on two threads. Each gets an empty box
+    /// of its own when boxes are on. Compacted pieces count groups from their own first
+    /// vertex: callers cut them on multiples of [`GROUP`].
+    #[cfg_attr(not(feature = "rayon"), allow(dead_code))]
+    pub(crate) fn split_at(self, mid: usize) -> (Job<'a, J, W>, Job<'a, J, W>) {
+        // Slot planes past `slots` are empty and stay empty on both sides.
+        fn cut<T, const P: usize>(p: [&[T]; P], mid: usize) -> ([&[T]; P], [&[T]; P]) {
+            let h = p.map(|p| if p.is_empty() { (p, p) } else { p.split_at(mid) });
+            (h.map(|x| x.0), h.map(|x| x.1))
+        }
+        fn cut_mut<'s, const P: usize>(
+            p: [&'s mut [f32]; P],
+            mid: usize,
+        ) -> ([&'s mut [f32]; P], [&'s mut [f32]; P]) {
+            let mut second: [&'s mut [f32]; P] = core::array::from_fn(|_| Default::default());
+            let mut i = 0;
+            let first = p.map(|q| {
+                let (a, b) = q.split_at_mut(mid);
+                second[i] = b;
+                i += 1;
+                a
+            });
+            (first, second)
+        }
+        fn pair<T>(o: Option<(T, T)>) -> (Option<T>, Option<T>) {
+            o.map_or((None, None), |(a, b)| (Some(a), Some(b)))
+        }
+        let (j0, j1) = cut(self.joints, mid);
+        let (w0, w1) = cut(self.weights, mid);
+        let (c0, c1) = pair(self.counts.map(|c| c.split_at(mid)));
+        let (p0, p1) = cut(self.pos, mid);
+        let (n0, n1) = pair(self.nrm.map(|p| cut(p, mid)));
+        let (t0, t1) = pair(self.tan.map(|p| cut(p, mid)));
+        let (op0, op1) = cut_mut(self.out_pos, mid);
+        let (on0, on1) = pair(self.out_nrm.map(|p| cut_mut(p, mid)));
+        let (ot0, ot1) = pair(self.out_tan.map(|p| cut_mut(p, mid)));
+        let (palette, slots, renormalize) = (self.palette, self.slots, self.renormalize);
+        let bounds = self.bounds.map(|_| Aabb::EMPTY);
+        let first = Job {
+            palette,
+            joints: j0,
+            weights: w0,
+            slots,
+            counts: c0,
+            len: mid,
+            renormalize,
+            pos: p0,
+            nrm: n0,
+            tan: t0,
+            out_pos: op0,
+            out_nrm: on0,
+            out_tan: ot0,
+            bounds,
+        };
+        let second = Job {
+            palette,
+            joints: j1,
+            weights: w1,
+            slots,
+            counts: c1,
+            len: self.len - mid,
+            renormalize,
+            pos: p1,
+            nrm: n1,
+            tan: t1,
+            out_pos: op1,
+            out_nrm: on1,
+            out_tan: ot1,
+            bounds,
+        };
+        (first, second)
+    }
+
+    /// Merges a box into this job's (nothing when boxes are off).
+    pub(crate) fn merge_bounds(&mut self, b: Option<Aabb>) {
+        if let (Some(a), Some(b)) = (&mut self.bounds, b) {
+            *a = a.raw_merge(b);
         }
     }
 }
@@ -219,6 +307,8 @@ pub(crate) fn select<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_,
         let mut run = job.range(at, end);
         run.slots = k;
         select_plain(e, &mut run);
+        let b = run.bounds;
+        job.merge_bounds(b);
         (at, k) = (end, next);
     }
 }
@@ -336,13 +426,27 @@ pub(crate) fn run<
 ) {
     let n = job.len;
     let full = n - n % S::LANES;
-    let (palette, renormalize) = (job.palette, job.renormalize);
-    blocks::<S, J, W, K, N, T>(s, palette, &mut Planes::new(job), 0, full, renormalize);
+    let (palette, opt) = (job.palette, Opt::of(job));
+    let mut boxed = Boxed::new(s, opt);
+    {
+        let p = &mut Planes::new(job);
+        let mut at = 0;
+        while at < full {
+            let stop = boxed.stop(at, full);
+            blocks::<S, J, W, K, N, T>(s, palette, p, at, stop, opt);
+            boxed.scan(s, p, at, stop);
+            at = stop;
+        }
+    }
+    job.merge_bounds(boxed.reduce(s));
     // The last partial block runs through `tail`: the one-lane backend for every SIMD
     // backend (it computes the same bits, by the contract), nothing for the one-lane
     // backend itself (it has no partial block).
     if full < n {
-        tail(&mut job.suffix(full));
+        let mut rest = job.suffix(full);
+        tail(&mut rest);
+        let b = rest.bounds;
+        job.merge_bounds(b);
     }
 }
 
@@ -359,9 +463,10 @@ pub(crate) fn run_compact<S: Simd, J: JointIndex, W: Weight, const N: bool, cons
 ) {
     let n = job.len;
     let full = n - n % S::LANES;
-    let (palette, renormalize, slots) = (job.palette, job.renormalize, job.slots);
+    let (palette, opt, slots) = (job.palette, Opt::of(job), job.slots);
     let counts = job.counts.take();
     let count = |at: usize| counts.map_or(slots, |c| group_count(c, at, n, slots));
+    let mut boxed = Boxed::new(s, opt);
     {
         let p = &mut Planes::new(job);
         let (mut at, mut c) = (0, count(0));
@@ -376,20 +481,28 @@ pub(crate) fn run_compact<S: Simd, J: JointIndex, W: Weight, const N: bool, cons
                     break next;
                 }
             };
-            match c {
-                1 => blocks::<S, J, W, 1, N, T>(s, palette, p, at, end, renormalize),
-                2 => blocks::<S, J, W, 2, N, T>(s, palette, p, at, end, renormalize),
-                3 => blocks::<S, J, W, 3, N, T>(s, palette, p, at, end, renormalize),
-                _ => blocks::<S, J, W, COMPACT_SLOTS, N, T>(s, palette, p, at, end, renormalize),
+            while at < end {
+                let stop = boxed.stop(at, end);
+                match c {
+                    1 => blocks::<S, J, W, 1, N, T>(s, palette, p, at, stop, opt),
+                    2 => blocks::<S, J, W, 2, N, T>(s, palette, p, at, stop, opt),
+                    3 => blocks::<S, J, W, 3, N, T>(s, palette, p, at, stop, opt),
+                    _ => blocks::<S, J, W, COMPACT_SLOTS, N, T>(s, palette, p, at, stop, opt),
+                }
+                boxed.scan(s, p, at, stop);
+                at = stop;
             }
-            (at, c) = (end, next);
+            c = next;
         }
     }
+    job.merge_bounds(boxed.reduce(s));
     if full < n {
         let k = count(full - full % GROUP);
         let mut rest = job.suffix(full);
         rest.slots = k;
         tail(&mut rest);
+        let b = rest.bounds;
+        job.merge_bounds(b);
     }
 }
 
@@ -401,7 +514,7 @@ fn blocks<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, cons
     p: &mut Planes<'_, J, W>,
     mut at: usize,
     end: usize,
-    renormalize: bool,
+    opt: Opt,
 ) {
     // Each plane re-sliced to `end`: the loop condition then proves every block's range
     // in bounds, and the per-block checks go.
@@ -444,8 +557,91 @@ fn blocks<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, cons
         };
         let j: [&[J]; K] = core::array::from_fn(|k| &joints[k][r.clone()]);
         let w: [&[W]; K] = core::array::from_fn(|k| &weights[k][r.clone()]);
-        block::<S, J, W, K, N, T>(s, palette, &j, &w, &mut io, renormalize);
+        block::<S, J, W, K, N, T>(s, palette, &j, &w, &mut io, opt);
         at += l;
+    }
+}
+
+/// What a block does besides blending: renormalise, track the box (one predicted
+/// branch per block each, not type parameters: that would double the instances).
+#[derive(Clone, Copy)]
+pub(crate) struct Opt {
+    renormalize: bool,
+    bounds: bool,
+}
+
+impl Opt {
+    fn of<J, W>(job: &Job<'_, J, W>) -> Opt {
+        Opt { renormalize: job.renormalize, bounds: job.bounds.is_some() }
+    }
+}
+
+/// The box of a kernel run, when asked for. The blocks then run in runs of [`SCAN`]
+/// vertices, each followed by a min/max pass over the positions it has just written
+/// (still in L1), per lane; the lanes are reduced once per run. Tracking the box inside
+/// the block loop kept six accumulators live across it, which spilled them every block
+/// even with the box off (ARCHITECTURE.md, measured alternatives).
+struct Boxed<S: Simd> {
+    on: bool,
+    /// Per lane: the minima of x, y, z, then the maxima.
+    acc: [S::F; 6],
+}
+
+/// Vertices per box pass: 3 KiB of positions, a multiple of every backend's block.
+const SCAN: usize = 256;
+
+impl<S: Simd> Boxed<S> {
+    #[inline(always)]
+    fn new(s: S, opt: Opt) -> Self {
+        let (lo, hi) =
+            (s.load(&[f32::INFINITY; MAX_LANES]), s.load(&[f32::NEG_INFINITY; MAX_LANES]));
+        Boxed { on: opt.bounds, acc: [lo, lo, lo, hi, hi, hi] }
+    }
+
+    /// Where the run of blocks from `at` (towards `end`) stops.
+    #[inline(always)]
+    fn stop(&self, at: usize, end: usize) -> usize {
+        if self.on { at + SCAN.min(end - at) } else { end }
+    }
+
+    /// The positions of the full blocks `from..to`, into the lanes' box.
+    #[inline(always)]
+    fn scan<J, W>(&mut self, s: S, p: &Planes<'_, J, W>, from: usize, to: usize) {
+        if !self.on {
+            return;
+        }
+        let l = S::LANES;
+        let planes = p.out_pos.each_ref().map(|q| &q[..to]);
+        let mut at = from;
+        while at + l <= to {
+            for (r, q) in planes.iter().enumerate() {
+                let v = s.load(&q[at..at + l]);
+                self.acc[r] = s.min(v, self.acc[r]);
+                self.acc[3 + r] = s.max(v, self.acc[3 + r]);
+            }
+            at += l;
+        }
+    }
+
+    /// The box of the lanes (lane order, the kernel's `lesser`/`greater` rule).
+    #[inline(always)]
+    fn reduce(&self, s: S) -> Option<Aabb> {
+        if !self.on {
+            return None;
+        }
+        let lanes = self.acc.map(|v| {
+            let mut a = [0.0f32; MAX_LANES];
+            s.store(v, &mut a);
+            a
+        });
+        let mut b = Aabb::EMPTY;
+        // Lane `i` of six arrays.
+        #[allow(clippy::needless_range_loop)]
+        for i in 0..S::LANES {
+            let (lo, hi) = ([0, 1, 2].map(|r| lanes[r][i]), [3, 4, 5].map(|r| lanes[r][i]));
+            b = b.raw_merge(Aabb { min: lo.into(), max: hi.into() });
+        }
+        Some(b)
     }
 }
 
@@ -457,7 +653,7 @@ fn block<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const
     joints: &[&[J]; K],
     weights: &[&[W]; K],
     io: &mut Io<'_, '_>,
-    renormalize: bool,
+    opt: Opt,
 ) {
     // The block's joints, range-checked once per slot (see `Gather`), and its weights
     // as `f32` in a stack array (one vectorisable conversion per slot).
@@ -510,14 +706,14 @@ fn block<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const
     }
     if N {
         let v = [s.load(io.nrm[0]), s.load(io.nrm[1]), s.load(io.nrm[2])];
-        let out = linear(s, &c, v, renormalize);
+        let out = linear(s, &c, v, opt.renormalize);
         for (o, d) in out.into_iter().zip(io.out_nrm.iter_mut()) {
             s.store(o, d);
         }
     }
     if T {
         let v = [s.load(io.tan[0]), s.load(io.tan[1]), s.load(io.tan[2])];
-        let out = linear(s, &c, v, renormalize);
+        let out = linear(s, &c, v, opt.renormalize);
         for (o, d) in out.into_iter().zip(io.out_tan.iter_mut()) {
             s.store(o, d);
         }

@@ -71,6 +71,11 @@ pub(crate) trait Simd: Copy {
     fn sqrt(self, a: Self::F) -> Self::F;
     /// Lane-wise `if test > 0 { a } else { b }` (NaN tests pick `b`).
     fn select_positive(self, test: Self::F, a: Self::F, b: Self::F) -> Self::F;
+    /// Lane-wise `if x < acc { x } else { acc }` ([`crate::bounds::lesser`]: a NaN `x`
+    /// keeps `acc`; of two zeros, `acc`). x86's `minps x, acc` is exactly this.
+    fn min(self, x: Self::F, acc: Self::F) -> Self::F;
+    /// Lane-wise `if x > acc { x } else { acc }` ([`crate::bounds::greater`]).
+    fn max(self, x: Self::F, acc: Self::F) -> Self::F;
 
     /// One palette matrix into registers.
     fn mat_load(self, m: &JointMatrix) -> Self::M;

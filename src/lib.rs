@@ -63,6 +63,7 @@ extern crate std;
 
 mod fmath;
 
+pub mod bounds;
 pub mod compact;
 pub mod error;
 pub mod gltf;
@@ -75,17 +76,22 @@ mod backend;
 mod dispatch;
 mod kernel;
 mod lanes;
+#[cfg(feature = "rayon")]
+mod parallel;
 
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
 struct ReadmeDoctests;
 
+pub use bounds::Aabb;
 #[cfg(feature = "alloc")]
 pub use compact::{CompactBuffer, VertexOrder};
 pub use compact::{CompactInfluences, compact_into};
 pub use dispatch::{Backend, SkinInput, SkinOptions, SkinOutput, skin, skin_compact};
 pub use error::{Error, Stream};
 pub use palette::JointMatrix;
+#[cfg(feature = "rayon")]
+pub use parallel::{BatchError, DEFAULT_CHUNK, SkinCall, par_skin};
 #[cfg(feature = "alloc")]
 pub use streams::{InfluenceBuffer, Vec3Buffer, Vec4Buffer};
 pub use streams::{

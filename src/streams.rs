@@ -16,7 +16,9 @@
 use alloc::vec::Vec;
 use glam::{Vec3, Vec4};
 
-use crate::error::{Error, Stream, check_len};
+use core::ops::Range;
+
+use crate::error::{Error, Stream, check_len, check_range};
 
 /// The largest number of influence slots per vertex.
 pub const MAX_INFLUENCES: usize = 8;
@@ -72,6 +74,23 @@ impl<'a> Vec3Planes<'a> {
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
     }
+    /// Vertices `range` of this view, in O(1) (no copy, no re-validation).
+    ///
+    /// # Errors
+    /// [`Error::RangeOutOfBounds`] if `range` is not within `0..len()`.
+    pub fn slice(&self, range: Range<usize>) -> Result<Self, Error> {
+        check_range(range.start, range.end, self.len())?;
+        let [x, y, z] = self.planes().map(|p| &p[range.clone()]);
+        Ok(Self { x, y, z })
+    }
+
+    /// The vertices before `mid` and from `mid` on, in O(1).
+    ///
+    /// # Errors
+    /// [`Error::RangeOutOfBounds`] if `mid > len()`.
+    pub fn split_at(&self, mid: usize) -> Result<(Self, Self), Error> {
+        Ok((self.slice(0..mid)?, self.slice(mid..self.len())?))
+    }
 
     /// The three planes.
     #[inline]
@@ -126,6 +145,22 @@ impl<'a> Vec4Planes<'a> {
     #[inline]
     pub fn is_empty(&self) -> bool {
         self.w.is_empty()
+    }
+    /// Vertices `range` of this view, in O(1) (no copy, no re-validation).
+    ///
+    /// # Errors
+    /// [`Error::RangeOutOfBounds`] if `range` is not within `0..len()`.
+    pub fn slice(&self, range: Range<usize>) -> Result<Self, Error> {
+        let xyz = self.xyz.slice(range.clone())?;
+        Ok(Self { xyz, w: &self.w[range] })
+    }
+
+    /// The vertices before `mid` and from `mid` on, in O(1).
+    ///
+    /// # Errors
+    /// [`Error::RangeOutOfBounds`] if `mid > len()`.
+    pub fn split_at(&self, mid: usize) -> Result<(Self, Self), Error> {
+        Ok((self.slice(0..mid)?, self.slice(mid..self.len())?))
     }
 
     /// The x, y and z planes.
@@ -194,6 +229,29 @@ impl<'a> Vec3PlanesMut<'a> {
     #[inline]
     pub fn as_planes(&self) -> Vec3Planes<'_> {
         Vec3Planes { x: self.x, y: self.y, z: self.z }
+    }
+    /// Vertices `range` of this view, in O(1). Consumes the view (call
+    /// [`reborrow`](Self::reborrow) first to keep it).
+    ///
+    /// # Errors
+    /// [`Error::RangeOutOfBounds`] if `range` is not within `0..len()`.
+    pub fn slice(self, range: Range<usize>) -> Result<Self, Error> {
+        check_range(range.start, range.end, self.len())?;
+        let Self { x, y, z } = self;
+        Ok(Self { x: &mut x[range.clone()], y: &mut y[range.clone()], z: &mut z[range] })
+    }
+
+    /// The vertices before `mid` and from `mid` on, as two views that can be written
+    /// independently (from two threads), in O(1). Consumes the view.
+    ///
+    /// # Errors
+    /// [`Error::RangeOutOfBounds`] if `mid > len()`.
+    pub fn split_at(self, mid: usize) -> Result<(Self, Self), Error> {
+        check_range(0, mid, self.len())?;
+        let Self { x, y, z } = self;
+        let ((x0, x1), (y0, y1), (z0, z1)) =
+            (x.split_at_mut(mid), y.split_at_mut(mid), z.split_at_mut(mid));
+        Ok((Self { x: x0, y: y0, z: z0 }, Self { x: x1, y: y1, z: z1 }))
     }
 
     /// Reborrows the view (to pass it on without giving it up).
@@ -271,6 +329,28 @@ impl<'a> Vec4PlanesMut<'a> {
     #[inline]
     pub fn as_planes(&self) -> Vec4Planes<'_> {
         Vec4Planes { xyz: self.xyz.as_planes(), w: self.w }
+    }
+    /// Vertices `range` of this view, in O(1). Consumes the view (call
+    /// [`reborrow`](Self::reborrow) first to keep it).
+    ///
+    /// # Errors
+    /// [`Error::RangeOutOfBounds`] if `range` is not within `0..len()`.
+    pub fn slice(self, range: Range<usize>) -> Result<Self, Error> {
+        let Self { xyz, w } = self;
+        let xyz = xyz.slice(range.clone())?;
+        Ok(Self { xyz, w: &mut w[range] })
+    }
+
+    /// The vertices before `mid` and from `mid` on, as two independent views, in O(1).
+    /// Consumes the view.
+    ///
+    /// # Errors
+    /// [`Error::RangeOutOfBounds`] if `mid > len()`.
+    pub fn split_at(self, mid: usize) -> Result<(Self, Self), Error> {
+        let Self { xyz, w } = self;
+        let (a, b) = xyz.split_at(mid)?;
+        let (w0, w1) = w.split_at_mut(mid);
+        Ok((Self { xyz: a, w: w0 }, Self { xyz: b, w: w1 }))
     }
 
     /// Reborrows the view.
@@ -573,7 +653,9 @@ mod sealed {
 }
 
 /// A joint index type: `u8` or `u16` (glTF JOINTS_n component types).
-pub trait JointIndex: bytemuck::Pod + Default + core::fmt::Debug + sealed::Sealed {
+pub trait JointIndex:
+    bytemuck::Pod + Default + core::fmt::Debug + Send + Sync + sealed::Sealed
+{
     /// How many joints this type can address.
     const COUNT: usize;
     /// The index as `usize`.
@@ -622,7 +704,9 @@ pub struct Unorm16(pub u16);
 ///
 /// Quantised weights are dequantised as `q as f32 / MAX` (a correctly rounded IEEE
 /// division, the glTF formula), so every backend sees the same `f32` weight.
-pub trait Weight: bytemuck::Pod + Default + core::fmt::Debug + sealed::Sealed {
+pub trait Weight:
+    bytemuck::Pod + Default + core::fmt::Debug + Send + Sync + sealed::Sealed
+{
     /// The weight as `f32`.
     fn to_f32(self) -> f32;
 
@@ -888,6 +972,30 @@ impl<'a, J: JointIndex, W: Weight> Influences<'a, J, W> {
     #[inline]
     pub fn slots(&self) -> usize {
         self.slots
+    }
+    /// Vertices `range` of these influences, in O(1) and without re-validation: the
+    /// whole view's [`max_joint`](Self::max_joint) stays the piece's bound (a valid one,
+    /// perhaps not the tightest). A job split into pieces, each skinned with its own
+    /// sub-range views, gives the same bits as the whole job on every backend.
+    ///
+    /// # Errors
+    /// [`Error::RangeOutOfBounds`] if `range` is not within `0..len()`.
+    pub fn slice(&self, range: Range<usize>) -> Result<Self, Error> {
+        check_range(range.start, range.end, self.len)?;
+        // Slots past `slots` are empty planes and stay empty.
+        let (mut joints, mut weights) = (self.joints, self.weights);
+        for (j, w) in joints.iter_mut().zip(&mut weights).take(self.slots) {
+            (*j, *w) = (&j[range.clone()], &w[range.clone()]);
+        }
+        Ok(Self { joints, weights, slots: self.slots, len: range.len(), max_joint: self.max_joint })
+    }
+
+    /// The vertices before `mid` and from `mid` on, in O(1) (see [`slice`](Self::slice)).
+    ///
+    /// # Errors
+    /// [`Error::RangeOutOfBounds`] if `mid > len()`.
+    pub fn split_at(&self, mid: usize) -> Result<(Self, Self), Error> {
+        Ok((self.slice(0..mid)?, self.slice(mid..self.len)?))
     }
 
     /// The largest joint index any vertex uses (`None` when there are no vertices).

@@ -10,6 +10,7 @@
 //! cannot run is reported as skipped on stderr, never silently passed. `PROPTEST_CASES`
 //! sets the case count (CI raises it to 10,000).
 
+use glam::Vec3;
 use proptest::prelude::*;
 use skinning::*;
 
@@ -61,6 +62,11 @@ struct Case {
     /// this vertex (none when it is `n` or beyond): reaches the one-slot kernel's
     /// unit-weight blocks and, around the exception, the ordinary ones beside them.
     unit_slot0: Option<usize>,
+    /// Whether the whole call asks for the box of its positions.
+    bounds: bool,
+    /// Two cut points (each taken modulo `n + 1`): the call is also skinned as the
+    /// three pieces between them, through sub-range views, each with a box of its own.
+    cuts: [usize; 2],
 }
 
 /// A float of one of the [`value`] classes, from integers: `class` picks the class,
@@ -177,23 +183,28 @@ fn case() -> impl Strategy<Value = Case> {
                     proptest::array::uniform16(0..max_offset),
                 ),
                 (any::<(bool, bool, bool)>(), proptest::option::of(0..n + 8)),
+                (any::<bool>(), proptest::array::uniform2(any::<usize>())),
             )
         })
-        .prop_map(|((types, n, slots), palette, joints, weights, values, offsets, flags)| Case {
-            n,
-            slots,
-            types,
-            palette,
-            joints,
-            weights,
-            values,
-            in_offsets: offsets.0,
-            out_offsets: offsets.1,
-            influence_offsets: offsets.2,
-            normals: flags.0.0,
-            tangents: flags.0.1,
-            renormalize: flags.0.2,
-            unit_slot0: flags.1,
+        .prop_map(|((types, n, slots), palette, joints, weights, values, offsets, flags, more)| {
+            Case {
+                n,
+                slots,
+                types,
+                palette,
+                joints,
+                weights,
+                values,
+                in_offsets: offsets.0,
+                out_offsets: offsets.1,
+                influence_offsets: offsets.2,
+                normals: flags.0.0,
+                tangents: flags.0.1,
+                renormalize: flags.0.2,
+                unit_slot0: flags.1,
+                bounds: more.0,
+                cuts: more.1,
+            }
         })
 }
 
@@ -346,8 +357,10 @@ impl<J: TestJoint, W: TestWeight> Inputs<J, W> {
 
     /// Skins with `backend` into sentinel-filled buffers, each output plane at its own
     /// offset with [`SLACK`] elements after it; returns the ten buffers (`None` where
-    /// not skinned).
-    fn run(&self, backend: Backend, c: &Case) -> [Option<Vec<f32>>; 10] {
+    /// not skinned) and the box when asked for. With `cuts` (ascending vertex indices),
+    /// skins the pieces between them instead, one call each through sub-range views,
+    /// each with its own box, and returns the merged box.
+    fn run(&self, backend: Backend, c: &Case, cuts: &[usize]) -> Skinned {
         let (jp, wp) = (self.joint_planes(c), self.weight_planes(c));
         let len = self.palette.len();
         let infl = Influences::new(&jp, &wp, len, WeightSumPolicy::Unchecked).unwrap();
@@ -361,6 +374,7 @@ impl<J: TestJoint, W: TestWeight> Inputs<J, W> {
         }
         let mut out: [Vec<f32>; 10] =
             core::array::from_fn(|i| vec![SENTINEL; c.out_offsets[i] + c.n + SLACK]);
+        let bounds;
         {
             let mut k = 0;
             let [o0, o1, o2, o3, o4, o5, o6, o7, o8, o9] = out.each_mut().map(|v| {
@@ -375,14 +389,63 @@ impl<J: TestJoint, W: TestWeight> Inputs<J, W> {
                 output = output.with_tangents(Vec4PlanesMut::new(o6, o7, o8, o9).unwrap());
             }
             let opts = SkinOptions { renormalize: c.renormalize };
-            backend.skin(&self.palette, &infl, &input, &mut output, opts).unwrap();
+            if cuts.is_empty() {
+                let mut b = Aabb::EMPTY;
+                if c.bounds {
+                    output = output.with_bounds(&mut b);
+                }
+                backend.skin(&self.palette, &infl, &input, &mut output, opts).unwrap();
+                bounds = c.bounds.then_some(b);
+            } else {
+                let mut merged = Aabb::EMPTY;
+                let mut rest = output;
+                let mut from = 0;
+                for &to in cuts.iter().chain([&c.n]) {
+                    let (piece, tail) = rest.split_at(to - from).unwrap();
+                    let mut b = Aabb { min: Vec3::NAN, max: Vec3::NAN };
+                    let mut piece = piece.with_bounds(&mut b);
+                    let (pi, pin) = (infl.slice(from..to).unwrap(), input.slice(from..to).unwrap());
+                    backend.skin(&self.palette, &pi, &pin, &mut piece, opts).unwrap();
+                    merged = merged.merge(b);
+                    (rest, from) = (tail, to);
+                }
+                bounds = Some(merged);
+            }
         }
         let mut i = 0;
-        out.map(|v| {
+        let planes = out.map(|v| {
             i += 1;
             Self::on(c, i - 1).then_some(v)
-        })
+        });
+        (planes, bounds)
     }
+}
+
+/// A call's ten output buffers (`None` where not skinned) and its box, if asked for.
+type Skinned = ([Option<Vec<f32>>; 10], Option<Aabb>);
+
+/// The box the crate documents for these positions, computed here from the output:
+/// per axis the least and greatest value that is not NaN (`+∞`/`−∞` when there is
+/// none), a zero bound as `+0.0`; as bits.
+fn expected_box(planes: &[Option<Vec<f32>>; 10]) -> [[u32; 3]; 2] {
+    let axis = |p: &Option<Vec<f32>>, least: bool| {
+        let values = p.as_ref().expect("positions are always skinned").iter().copied();
+        let v = values.filter(|v| !v.is_nan()).fold(
+            if least { f32::INFINITY } else { f32::NEG_INFINITY },
+            |m, v| {
+                if (least && v < m) || (!least && v > m) { v } else { m }
+            },
+        );
+        if v == 0.0 { 0.0f32.to_bits() } else { v.to_bits() }
+    };
+    [
+        core::array::from_fn(|i| axis(&planes[i], true)),
+        core::array::from_fn(|i| axis(&planes[i], false)),
+    ]
+}
+
+fn box_bits(b: &Aabb) -> [[u32; 3]; 2] {
+    [b.min.to_array().map(f32::to_bits), b.max.to_array().map(f32::to_bits)]
 }
 
 /// Bitwise equality, with every NaN equal to every NaN.
@@ -444,9 +507,35 @@ fn check_typed<J: TestJoint, W: TestWeight>(
         prop_assert!(expected.is_none(), "the model rejects the case: {expected:?}");
         ("contract model", inputs.model(c))
     } else {
-        ("scalar", written(Backend::Scalar, c, inputs.run(Backend::Scalar, c))?)
+        let (planes, _) = inputs.run(Backend::Scalar, c, &[]);
+        ("scalar", written(Backend::Scalar, c, planes)?)
     };
-    let got = written(backend, c, inputs.run(backend, c))?;
+    let (planes, bounds) = inputs.run(backend, c, &[]);
+    let got = written(backend, c, planes)?;
+    // The box, when asked for, is exactly that of the positions written.
+    prop_assert_eq!(bounds.is_some(), c.bounds);
+    if let Some(b) = &bounds {
+        prop_assert_eq!(box_bits(b), expected_box(&got), "{}: box {:?}", backend, b);
+    }
+    // The same call as three pieces through sub-range views: the same bits (a vertex
+    // may move between a block and the tail, so NaN payloads may differ: `same`), and
+    // the merged box is the box of the whole, bit for bit.
+    let mut cuts = c.cuts.map(|k| k % (c.n + 1));
+    cuts.sort_unstable();
+    let (planes, merged) = inputs.run(backend, c, &cuts);
+    let pieces = written(backend, c, planes)?;
+    for (plane, (w, g)) in got.iter().zip(&pieces).enumerate() {
+        let (Some(w), Some(g)) = (w, g) else { continue };
+        for (i, (&a, &b)) in w.iter().zip(g).enumerate() {
+            let equal = if plane == 9 { a.to_bits() == b.to_bits() } else { same(a, b) };
+            prop_assert!(
+                equal,
+                "{backend}: cut at {cuts:?}: plane {plane}, vertex {i}: {a:e} vs {b:e}"
+            );
+        }
+    }
+    let merged = merged.expect("pieces always ask for boxes");
+    prop_assert_eq!(box_bits(&merged), expected_box(&got), "{}: cut at {:?}", backend, cuts);
     for (plane, (w, g)) in want.iter().zip(&got).enumerate() {
         prop_assert_eq!(w.is_some(), g.is_some(), "plane {} skinned on one side only", plane);
         let (Some(w), Some(g)) = (w, g) else { continue };
@@ -492,6 +581,8 @@ fn check_non_finite_palettes(backend: Backend) {
                     tangents: true,
                     renormalize: s % 2 == 0,
                     unit_slot0: None,
+                    bounds: true,
+                    cuts: [n / 2, n / 3 + 1],
                 };
                 if let Err(e) = check(backend, &c) {
                     panic!("special {v}, n = {n}, types {types:?}: {e}");

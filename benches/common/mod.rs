@@ -382,6 +382,13 @@ pub enum Engine {
     Compact(Backend),
     /// The same on the mesh reordered by count ([`Sorted`]).
     CompactSorted(Backend),
+    /// One of this crate's backends, also computing the box of the skinned positions
+    /// (`SkinOutput::with_bounds`).
+    Bounded(Backend),
+    /// One of this crate's backends on every core: `Backend::par_skin` (rayon pool,
+    /// default chunk).
+    #[cfg(not(target_arch = "wasm32"))]
+    Parallel(Backend),
     /// The per-vertex loop a Rust user would write with glam.
     NaiveGlam,
     /// The memory-traffic bound: the same bytes read and written, no arithmetic.
@@ -418,6 +425,19 @@ impl Engine {
                 Backend::Simd128 => "simd128 compacted+reordered",
                 _ => "scalar compacted+reordered",
             },
+            Engine::Bounded(b) => match b {
+                Backend::Avx512 => "avx512 with bounds",
+                Backend::Avx2 => "avx2 with bounds",
+                Backend::Sse2 => "sse2 with bounds",
+                _ => "scalar with bounds",
+            },
+            #[cfg(not(target_arch = "wasm32"))]
+            Engine::Parallel(b) => match b {
+                Backend::Avx512 => "avx512 par_skin",
+                Backend::Avx2 => "avx2 par_skin",
+                Backend::Sse2 => "sse2 par_skin",
+                _ => "scalar par_skin",
+            },
             Engine::NaiveGlam => "naive_glam",
             Engine::Bandwidth => "bandwidth",
             #[cfg(skinning_ozz_rs)]
@@ -431,6 +451,7 @@ impl Engine {
         matches!(
             self,
             Engine::Crate(_)
+                | Engine::Bounded(_)
                 | Engine::PageAligned(_)
                 | Engine::Compact(_)
                 | Engine::CompactSorted(_)
@@ -474,6 +495,9 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
             Engine::PageAligned(b) => self.skin_paged(b, streams, out),
             Engine::Compact(b) => self.skin_compact(b, false, streams, out),
             Engine::CompactSorted(b) => self.skin_compact(b, true, streams, out),
+            Engine::Bounded(b) => self.skin_with(b, streams, out, true, false),
+            #[cfg(not(target_arch = "wasm32"))]
+            Engine::Parallel(b) => self.skin_with(b, streams, out, false, true),
             Engine::NaiveGlam => self.naive_glam(streams, out),
             Engine::Bandwidth => self.bandwidth(streams, out),
             #[cfg(skinning_ozz_rs)]
@@ -501,6 +525,43 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
             job.set_out_normals(&mut out.ozz_rs_nrm);
         }
         job.run().expect("ozz_rs job is valid");
+    }
+
+    /// This crate's kernel on backend `b`, with the box of the positions (`bounds`) or
+    /// on every core (`parallel`).
+    pub fn skin_with(
+        &self,
+        b: Backend,
+        streams: Streams,
+        out: &mut Outputs,
+        bounds: bool,
+        parallel: bool,
+    ) {
+        let mut input = SkinInput::new(self.pos.planes());
+        let mut output = SkinOutput::new(out.pos.planes_mut());
+        if streams.normals() {
+            input = input.with_normals(self.nrm.planes());
+            output = output.with_normals(out.nrm.planes_mut());
+        }
+        if streams.tangents() {
+            input = input.with_tangents(self.tan.planes());
+            output = output.with_tangents(out.tan.planes_mut());
+        }
+        let mut aabb = skinning::Aabb::EMPTY;
+        if bounds {
+            output = output.with_bounds(&mut aabb);
+        }
+        let (infl, opts) = (self.influences.view(), SkinOptions::default());
+        #[cfg(not(target_arch = "wasm32"))]
+        if parallel {
+            b.par_skin(&self.palette, &infl, &input, &mut output, opts, None)
+                .expect("benchmark inputs are valid");
+            return;
+        }
+        let _ = parallel;
+        b.skin(&self.palette, &infl, &input, &mut output, opts)
+            .expect("benchmark inputs are valid");
+        std::hint::black_box(aabb);
     }
 
     /// This crate's kernel on backend `b`.
@@ -618,7 +679,12 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
         self.run(engine, streams, &mut got);
         let name = engine.name();
         match engine {
-            Engine::Crate(_) => {
+            #[cfg(not(target_arch = "wasm32"))]
+            Engine::Parallel(_) => {
+                assert!(bits_eq3(&got.pos, &want.pos), "{name} positions differ from scalar");
+                assert!(bits_eq3(&got.nrm, &want.nrm), "{name} normals differ from scalar");
+            }
+            Engine::Crate(_) | Engine::Bounded(_) => {
                 assert!(bits_eq3(&got.pos, &want.pos), "{name} positions differ from scalar");
                 if streams.normals() {
                     assert!(bits_eq3(&got.nrm, &want.nrm), "{name} normals differ from scalar");

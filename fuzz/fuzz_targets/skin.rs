@@ -14,7 +14,12 @@
 //!   element with the bits of the arithmetic contract (a reference model, so scalar is
 //!   checked too, and an element left unwritten shows up as the sentinel), tangent w
 //!   copied bit for bit, and no unrequested plane touched;
-//! * unavailable backends report `BackendUnavailable` and write nothing.
+//! * unavailable backends report `BackendUnavailable` and write nothing;
+//! * the box every call asks for (`SkinOutput::with_bounds`) is exactly the NaN-skipping
+//!   min/max of the positions written (zeros as `+0.0`), and is untouched on error;
+//! * the same call cut in two at a vertex the flags pick, through the sub-range views
+//!   (`Influences::split_at`, `SkinInput::slice`, `SkinOutput::split_at`), writes the
+//!   same values and its merged boxes give the same box bits.
 //!
 //! Every plane (inputs, outputs, joints, weights, the palette) is its own heap block of
 //! exactly its length, so a read or write past its end is caught by AddressSanitizer.
@@ -231,9 +236,11 @@ fn run<J: FuzzJoint, W: FuzzWeight>(b: &mut Bytes<'_>) {
         let name = backend.map_or("skin()", Backend::name);
         let mut out: Vec<Box<[f32]>> =
             out_lens.iter().map(|&l| exact_filled(sentinel, l)).collect();
+        let mut aabb = Aabb { min: glam::Vec3::splat(sentinel), max: glam::Vec3::splat(sentinel) };
         let result = {
             let [o0, o1, o2, o3, o4, o5, o6, o7, o8, o9] = &mut out[..] else { unreachable!() };
-            let mut output = SkinOutput::new(Vec3PlanesMut::new(o0, o1, o2).expect("equal"));
+            let mut output = SkinOutput::new(Vec3PlanesMut::new(o0, o1, o2).expect("equal"))
+                .with_bounds(&mut aabb);
             if nrm_out {
                 output = output.with_normals(Vec3PlanesMut::new(o3, o4, o5).expect("equal"));
             }
@@ -271,6 +278,7 @@ fn run<J: FuzzJoint, W: FuzzWeight>(b: &mut Bytes<'_>) {
                     out.iter().all(|o| untouched(o, sentinel)),
                     "{name}: output written on error {e:?}"
                 );
+                assert!(untouched(&aabb.min.to_array(), sentinel), "{name}: box written on error");
             }
             (Ok(()), Some(want)) => {
                 for (i, (o, w)) in out.iter().zip(want).enumerate() {
@@ -300,6 +308,20 @@ fn run<J: FuzzJoint, W: FuzzWeight>(b: &mut Bytes<'_>) {
                         }
                     }
                 }
+                assert_eq!(box_bits(&aabb), expected_box(&out), "{name}: box");
+                let bk = backend.unwrap_or_else(Backend::detect);
+                let cut = usize::from(flags).wrapping_mul(31) % (n + 1);
+                let (pieces, merged) =
+                    skin_cut(bk, cut, &palette, &infl, &input, &out_lens, nrm_out, tan_out, opts);
+                for (i, (a, b)) in out.iter().zip(&pieces).enumerate() {
+                    if want[i].is_some() {
+                        assert!(
+                            a.iter().zip(b.iter()).all(|(&x, &y)| same(x, y)),
+                            "{name}: cut at {cut}: plane {i}"
+                        );
+                    }
+                }
+                assert_eq!(box_bits(&merged), expected_box(&out), "{name}: cut at {cut}: box");
             }
             (Ok(()), None) => {
                 panic!("{name}: Ok, but the call should fail with one of {reasons:?}")
@@ -307,6 +329,63 @@ fn run<J: FuzzJoint, W: FuzzWeight>(b: &mut Bytes<'_>) {
             (Err(e), Some(_)) => panic!("{name}: {e:?}, but the call is valid"),
         }
     }
+}
+
+/// The box the crate documents for the positions in `out[0..3]`: per axis the least and
+/// greatest value that is not NaN (`±∞` when none), zeros as `+0.0`; as bits.
+fn expected_box(out: &[Box<[f32]>]) -> [u32; 6] {
+    let axis = |p: &[f32], least: bool| {
+        let v = p
+            .iter()
+            .copied()
+            .filter(|v| !v.is_nan())
+            .fold(if least { f32::INFINITY } else { f32::NEG_INFINITY }, |m, v| {
+                if (least && v < m) || (!least && v > m) { v } else { m }
+            });
+        if v == 0.0 { 0 } else { v.to_bits() }
+    };
+    core::array::from_fn(|i| axis(&out[i % 3], i < 3))
+}
+
+fn box_bits(b: &Aabb) -> [u32; 6] {
+    let [a, c] = [b.min.to_array(), b.max.to_array()];
+    [a[0], a[1], a[2], c[0], c[1], c[2]].map(f32::to_bits)
+}
+
+/// The call again as two pieces split at `cut`, each with its own box; the outputs and
+/// the merged box.
+#[allow(clippy::too_many_arguments)]
+fn skin_cut<J: FuzzJoint, W: FuzzWeight>(
+    bk: Backend,
+    cut: usize,
+    palette: &[JointMatrix],
+    infl: &Influences<'_, J, W>,
+    input: &SkinInput<'_>,
+    out_lens: &[usize; 10],
+    nrm_out: bool,
+    tan_out: bool,
+    opts: SkinOptions,
+) -> (Vec<Box<[f32]>>, Aabb) {
+    let mut out: Vec<Box<[f32]>> = out_lens.iter().map(|&l| exact_filled(0.0, l)).collect();
+    let [o0, o1, o2, o3, o4, o5, o6, o7, o8, o9] = &mut out[..] else { unreachable!() };
+    let mut output = SkinOutput::new(Vec3PlanesMut::new(o0, o1, o2).expect("equal"));
+    if nrm_out {
+        output = output.with_normals(Vec3PlanesMut::new(o3, o4, o5).expect("equal"));
+    }
+    if tan_out {
+        output = output.with_tangents(Vec4PlanesMut::new(o6, o7, o8, o9).expect("equal"));
+    }
+    let n = infl.len();
+    let (head, tail) = output.split_at(cut).expect("cut within the mesh");
+    let (ih, it) = infl.split_at(cut).expect("cut within the mesh");
+    let mut boxes = [Aabb::EMPTY; 2];
+    let [b0, b1] = &mut boxes;
+    for (mut o, i, r, bx) in [(head, ih, 0..cut, b0), (tail, it, cut..n, b1)] {
+        let inp = input.slice(r).expect("cut within the mesh");
+        o = o.with_bounds(bx);
+        bk.skin(palette, &i, &inp, &mut o, opts).expect("the whole call succeeded");
+    }
+    (out, boxes[0].merge(boxes[1]))
 }
 
 /// A plane view constructor's result: what the model says planes of these lengths give.

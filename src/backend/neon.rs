@@ -157,6 +157,17 @@ impl Simd for Neon {
         }
     }
     #[inline(always)]
+    fn min(self, x: float32x4_t, acc: float32x4_t) -> float32x4_t {
+        // SAFETY: the token proves NEON is available. `fmin` propagates NaN, so the
+        // kernel's rule is spelled out: `x` where `x < acc` (false for NaN), else `acc`.
+        unsafe { vbslq_f32(vcltq_f32(x, acc), x, acc) }
+    }
+    #[inline(always)]
+    fn max(self, x: float32x4_t, acc: float32x4_t) -> float32x4_t {
+        // SAFETY: as `min`, with `x > acc`.
+        unsafe { vbslq_f32(vcgtq_f32(x, acc), x, acc) }
+    }
+    #[inline(always)]
     fn mat_load(self, m: &JointMatrix) -> [float32x4_t; 3] {
         // SAFETY: each row is 4 contiguous floats inside `m`; `ld1` needs no more than
         // `f32` alignment (rows are in fact 16-byte aligned).

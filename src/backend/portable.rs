@@ -141,6 +141,15 @@ impl lanes::Simd for Portable {
         test.simd_gt(F8::splat(0.0)).select(a, b)
     }
     #[inline(always)]
+    fn min(self, x: F8, acc: F8) -> F8 {
+        // `simd_lt` is false for NaN lanes, which keep `acc`.
+        x.simd_lt(acc).select(x, acc)
+    }
+    #[inline(always)]
+    fn max(self, x: F8, acc: F8) -> F8 {
+        x.simd_gt(acc).select(x, acc)
+    }
+    #[inline(always)]
     fn mat_load(self, m: &JointMatrix) -> [F4; 3] {
         let r = &m.rows;
         [F4::from_array(r[0]), F4::from_array(r[1]), F4::from_array(r[2])]

@@ -86,6 +86,14 @@ impl Simd for Scalar {
         if test > 0.0 { a } else { b }
     }
     #[inline(always)]
+    fn min(self, x: f32, acc: f32) -> f32 {
+        crate::bounds::lesser(x, acc)
+    }
+    #[inline(always)]
+    fn max(self, x: f32, acc: f32) -> f32 {
+        crate::bounds::greater(x, acc)
+    }
+    #[inline(always)]
     fn mat_load(self, m: &JointMatrix) -> [f32; 12] {
         m.to_array()
     }

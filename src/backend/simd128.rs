@@ -135,6 +135,16 @@ impl Simd for Simd128 {
         v128_bitselect(a, b, f32x4_gt(test, f32x4_splat(0.0)))
     }
     #[inline(always)]
+    fn min(self, x: v128, acc: v128) -> v128 {
+        // `pmin(a, b)` is `b < a ? b : a`: with `a = acc` exactly the kernel's rule.
+        f32x4_pmin(acc, x)
+    }
+    #[inline(always)]
+    fn max(self, x: v128, acc: v128) -> v128 {
+        // `pmax(a, b)` is `a < b ? b : a`.
+        f32x4_pmax(acc, x)
+    }
+    #[inline(always)]
     fn mat_load(self, m: &JointMatrix) -> [v128; 3] {
         let r = &m.rows;
         // SAFETY: each row is 4 contiguous floats (16 bytes) inside `*m`, which is

@@ -95,6 +95,17 @@ impl Simd for Avx2 {
         }
     }
     #[inline(always)]
+    fn min(self, x: __m256, acc: __m256) -> __m256 {
+        // SAFETY: the token proves AVX2. `vminps` returns its second operand unless the
+        // first is smaller (NaN and equal zeros keep `acc`).
+        unsafe { _mm256_min_ps(x, acc) }
+    }
+    #[inline(always)]
+    fn max(self, x: __m256, acc: __m256) -> __m256 {
+        // SAFETY: the token proves AVX2; `vmaxps` keeps `acc` unless `x` is greater.
+        unsafe { _mm256_max_ps(x, acc) }
+    }
+    #[inline(always)]
     fn mat_load(self, m: &JointMatrix) -> (__m256, __m128) {
         let r = &m.rows;
         // SAFETY: rows 0–1 are 8 contiguous floats (loadu: any alignment); row 2 is 4

@@ -83,6 +83,17 @@ impl Simd for Avx512 {
         }
     }
     #[inline(always)]
+    fn min(self, x: __m512, acc: __m512) -> __m512 {
+        // SAFETY: the token proves AVX-512F. `vminps` returns its second operand unless
+        // the first is smaller (NaN and equal zeros keep `acc`).
+        unsafe { _mm512_min_ps(x, acc) }
+    }
+    #[inline(always)]
+    fn max(self, x: __m512, acc: __m512) -> __m512 {
+        // SAFETY: the token proves AVX-512F; `vmaxps` keeps `acc` unless `x` is greater.
+        unsafe { _mm512_max_ps(x, acc) }
+    }
+    #[inline(always)]
     fn mat_load(self, m: &JointMatrix) -> __m512 {
         // SAFETY: the mask selects the 12 floats (48 bytes) of `m`; masked-off lanes
         // are not read and cannot fault. The token proves AVX-512F.

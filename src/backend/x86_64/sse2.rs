@@ -74,6 +74,17 @@ impl Simd for Sse2 {
         }
     }
     #[inline(always)]
+    fn min(self, x: __m128, acc: __m128) -> __m128 {
+        // SAFETY: SSE2 is part of the x86_64 baseline. `minps` returns its second
+        // operand unless the first is smaller (NaN and equal zeros keep `acc`).
+        unsafe { _mm_min_ps(x, acc) }
+    }
+    #[inline(always)]
+    fn max(self, x: __m128, acc: __m128) -> __m128 {
+        // SAFETY: as `min`; `maxps` keeps `acc` unless `x` is greater.
+        unsafe { _mm_max_ps(x, acc) }
+    }
+    #[inline(always)]
     fn mat_load(self, m: &JointMatrix) -> [__m128; 3] {
         // SAFETY: each row is 4 floats at a 16-byte aligned address (JointMatrix is
         // `align(16)` and rows sit at offsets 0, 16, 32).
