@@ -155,6 +155,11 @@ fn run() -> Result<(), String> {
             s.influences,
             counts.join(" / ")
         );
+        let (lo, hi) = (s.bounds.min, s.bounds.max);
+        println!(
+            "  bounds (world space, from the skinning call): min ({:.6}, {:.6}, {:.6}) max ({:.6}, {:.6}, {:.6})",
+            lo.x, lo.y, lo.z, hi.x, hi.y, hi.z
+        );
     }
 
     if let Some(out) = out {

@@ -234,7 +234,7 @@ impl Backend {
         output: &mut SkinOutput<'_>,
         options: SkinOptions,
     ) -> Result<(), Error> {
-        self.skin_counted(palette, influences, None, input, output, options)
+        self.skin_counted(palette, influences, None, input, output, options, run_one)
     }
 
     /// Skins compacted influences with this backend; [`Error::BackendUnavailable`] if it
@@ -252,12 +252,14 @@ impl Backend {
         options: SkinOptions,
     ) -> Result<(), Error> {
         let (plain, counts) = (influences.influences(), Some(influences.counts()));
-        self.skin_counted(palette, plain, counts, input, output, options)
+        self.skin_counted(palette, plain, counts, input, output, options, run_one)
     }
 
-    /// [`Backend::skin`] and [`Backend::skin_compact`]: validate, then run the job with
-    /// its per-vertex counts (`None` for plain influences).
-    fn skin_counted<J: JointIndex, W: Weight>(
+    /// Every skinning entry point: validate, run the job with its per-vertex counts
+    /// (`None` for plain influences) through `runner` (one call, or the parallel split),
+    /// then write the box it returns if one was asked for.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn skin_counted<J: JointIndex, W: Weight>(
         self,
         palette: &[JointMatrix],
         influences: &Influences<'_, J, W>,
@@ -265,16 +267,14 @@ impl Backend {
         input: &SkinInput<'_>,
         output: &mut SkinOutput<'_>,
         options: SkinOptions,
+        runner: impl FnOnce(Backend, Job<'_, J, W>) -> Option<Aabb>,
     ) -> Result<(), Error> {
         if !self.is_available() {
             return Err(Error::BackendUnavailable { backend: self.name() });
         }
         let mut job = job(palette, influences, input, output, options)?;
         job.counts = counts;
-        if job.len > 0 {
-            run(self, &mut job);
-        }
-        let bounds = job.bounds;
+        let bounds = runner(self, job);
         if let (Some(out), Some(b)) = (&mut output.bounds, bounds) {
             **out = b.canonical();
         }
@@ -521,7 +521,18 @@ fn detect() -> Backend {
 /// would compile its own copy of every backend's kernels (8 slot counts × 4 stream sets
 /// per backend and type pair). Funnelled through six concrete functions, the kernels
 /// are compiled once, in this crate, and callers only instantiate this small match.
-pub(crate) fn run<J: JointIndex, W: Weight>(b: Backend, job: &mut Job<'_, J, W>) {
+/// One job on the calling thread; its box.
+pub(crate) fn run_one<J: JointIndex, W: Weight>(
+    b: Backend,
+    mut job: Job<'_, J, W>,
+) -> Option<Aabb> {
+    if job.len > 0 {
+        run(b, &mut job);
+    }
+    job.bounds
+}
+
+fn run<J: JointIndex, W: Weight>(b: Backend, job: &mut Job<'_, J, W>) {
     macro_rules! concrete {
         ($($j:ty, $w:ty;)*) => {$({
             // An item inside a generic function is not generic itself: it is compiled

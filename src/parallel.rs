@@ -15,7 +15,7 @@
 
 use crate::bounds::Aabb;
 use crate::compact::{CompactInfluences, GROUP};
-use crate::dispatch::{Backend, SkinInput, SkinOptions, SkinOutput, job, run};
+use crate::dispatch::{Backend, SkinInput, SkinOptions, SkinOutput, job, run_one};
 use crate::error::Error;
 use crate::kernel::Job;
 use crate::palette::JointMatrix;
@@ -73,7 +73,8 @@ impl Backend {
         options: SkinOptions,
         chunk: Option<usize>,
     ) -> Result<(), Error> {
-        self.par_counted(palette, influences, None, input, output, options, chunk)
+        let split = |b, job: Job<'_, J, W>| par_run(b, job, chunk_size(chunk));
+        self.skin_counted(palette, influences, None, input, output, options, split)
     }
 
     /// [`Backend::skin_compact`] on the rayon pool, as [`Backend::par_skin`].
@@ -90,7 +91,8 @@ impl Backend {
         chunk: Option<usize>,
     ) -> Result<(), Error> {
         let (plain, counts) = (influences.influences(), Some(influences.counts()));
-        self.par_counted(palette, plain, counts, input, output, options, chunk)
+        let split = |b, job: Job<'_, J, W>| par_run(b, job, chunk_size(chunk));
+        self.skin_counted(palette, plain, counts, input, output, options, split)
     }
 
     /// Many meshes (a crowd) on the rayon pool, in parallel over meshes and over the
@@ -127,30 +129,6 @@ impl Backend {
         }
         Ok(())
     }
-
-    /// [`Backend::par_skin`] and [`Backend::par_skin_compact`]: validate, split, run.
-    #[allow(clippy::too_many_arguments)]
-    fn par_counted<J: JointIndex, W: Weight>(
-        self,
-        palette: &[JointMatrix],
-        influences: &Influences<'_, J, W>,
-        counts: Option<&[u8]>,
-        input: &SkinInput<'_>,
-        output: &mut SkinOutput<'_>,
-        options: SkinOptions,
-        chunk: Option<usize>,
-    ) -> Result<(), Error> {
-        if !self.is_available() {
-            return Err(Error::BackendUnavailable { backend: self.name() });
-        }
-        let mut job = job(palette, influences, input, output, options)?;
-        job.counts = counts;
-        let bounds = par_run(self, job, chunk_size(chunk));
-        if let (Some(out), Some(b)) = (&mut output.bounds, bounds) {
-            **out = b.canonical();
-        }
-        Ok(())
-    }
 }
 
 /// The chunk size used: the caller's (at least 1) rounded up to a multiple of [`GROUP`].
@@ -160,17 +138,10 @@ fn chunk_size(chunk: Option<usize>) -> usize {
 
 /// Runs `job` in chunks of `chunk` vertices (a multiple of [`GROUP`]), halving it with
 /// `rayon::join` until a piece is one chunk; returns the merged box.
-fn par_run<J: JointIndex, W: Weight>(
-    b: Backend,
-    mut job: Job<'_, J, W>,
-    chunk: usize,
-) -> Option<Aabb> {
+fn par_run<J: JointIndex, W: Weight>(b: Backend, job: Job<'_, J, W>, chunk: usize) -> Option<Aabb> {
     let chunks = job.len.div_ceil(chunk);
     if chunks < 2 {
-        if job.len > 0 {
-            run(b, &mut job);
-        }
-        return job.bounds;
+        return run_one(b, job);
     }
     // Cut on a chunk boundary near the middle: every piece starts on a multiple of
     // `chunk`, hence of `GROUP`.

@@ -243,6 +243,19 @@ fn compacted_and_reordered_paths_match_plain() {
                     assert_eq!(g.normals, p.normals, "{what}: normals");
                     assert_eq!(g.tangents, p.tangents, "{what}: tangents");
                     assert_eq!(g.histogram, p.histogram, "{what}: counts");
+                    assert_eq!(g.bounds, p.bounds, "{what}: box");
+                    // The box from the call is the min/max of the positions it wrote.
+                    let axis = |i: usize| {
+                        let v = g.positions.iter().map(|q| q[i]);
+                        (
+                            v.clone().fold(f32::INFINITY, f32::min),
+                            v.fold(f32::NEG_INFINITY, f32::max),
+                        )
+                    };
+                    let (lo, hi) = (g.bounds.min.to_array(), g.bounds.max.to_array());
+                    for i in 0..3 {
+                        assert_eq!((lo[i], hi[i]), axis(i), "{what}: box axis {i}");
+                    }
                     let n: usize = g.histogram.iter().sum();
                     assert_eq!(n, g.positions.len(), "{what}: every vertex counted once");
                 }

@@ -566,18 +566,7 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
 
     /// This crate's kernel on backend `b`.
     pub fn skin(&self, b: Backend, streams: Streams, out: &mut Outputs) {
-        let mut input = SkinInput::new(self.pos.planes());
-        let mut output = SkinOutput::new(out.pos.planes_mut());
-        if streams.normals() {
-            input = input.with_normals(self.nrm.planes());
-            output = output.with_normals(out.nrm.planes_mut());
-        }
-        if streams.tangents() {
-            input = input.with_tangents(self.tan.planes());
-            output = output.with_tangents(out.tan.planes_mut());
-        }
-        b.skin(&self.palette, &self.influences.view(), &input, &mut output, SkinOptions::default())
-            .expect("benchmark inputs are valid");
+        self.skin_with(b, streams, out, false, false);
     }
 
     /// `skinning::skin_compact` on backend `b`: the compacted influences in the original

@@ -24,8 +24,8 @@ use skinning::gltf::{GltfSkeleton, cast_elements, copy_strided, inverse_binds_fr
 use skinning::skeleton::Trs;
 use skinning::streams::GltfSet;
 use skinning::{
-    CompactBuffer, InfluenceBuffer, JointIndex, JointMatrix, SkinInput, SkinOptions, SkinOutput,
-    Unorm8, Unorm16, Vec3Buffer, Vec4Buffer, VertexOrder, Weight, WeightSumPolicy,
+    Aabb, CompactBuffer, InfluenceBuffer, JointIndex, JointMatrix, SkinInput, SkinOptions,
+    SkinOutput, Unorm8, Unorm16, Vec3Buffer, Vec4Buffer, VertexOrder, Weight, WeightSumPolicy,
 };
 
 /// How a channel interpolates (glTF `sampler.interpolation`).
@@ -197,6 +197,8 @@ pub struct Skinned {
     pub triangles: Option<Vec<u32>>,
     /// Vertices with each count of non-zero weights (`[c]`, c = 1..=8), from compaction.
     pub histogram: [usize; 9],
+    /// The box of the skinned positions, from the same call (`SkinOutput::with_bounds`).
+    pub bounds: Aabb,
 }
 
 /// One frame: every skin's palette and every skinned primitive.
@@ -715,7 +717,7 @@ impl Job<'_> {
         infl.normalize();
         let compact = CompactBuffer::new(&infl.view());
         let options = SkinOptions::default();
-        let (positions, normals, tangents) = match self.mode {
+        let (positions, normals, tangents, bounds) = match self.mode {
             Mode::Plain => skin_streams(self.pos, self.nrm, self.tan, |i, o| {
                 skinning::skin(self.palette, &infl.view(), i, o, options)
             })
@@ -732,7 +734,7 @@ impl Job<'_> {
                 let pos = order.apply(self.pos).map_err(e)?;
                 let nrm = self.nrm.map(|n| order.apply(n)).transpose().map_err(e)?;
                 let tan = self.tan.map(|t| order.apply(t)).transpose().map_err(e)?;
-                let (p, n, t) = skin_streams(&pos, nrm.as_deref(), tan.as_deref(), |i, o| {
+                let (p, n, t, b) = skin_streams(&pos, nrm.as_deref(), tan.as_deref(), |i, o| {
                     skinning::skin_compact(self.palette, &sorted.view(), i, o, options)
                 })
                 .map_err(e)?;
@@ -740,6 +742,8 @@ impl Job<'_> {
                     restore(&order, &p).map_err(e)?,
                     n.map(|n| restore(&order, &n)).transpose().map_err(e)?,
                     t.map(|t| restore(&order, &t)).transpose().map_err(e)?,
+                    // A box does not depend on the vertex order.
+                    b,
                 )
             }
         };
@@ -757,12 +761,13 @@ impl Job<'_> {
             tangents,
             triangles: None,
             histogram: compact.view().histogram(),
+            bounds,
         })
     }
 }
 
-/// Skinned streams of a primitive, interleaved as glTF stores them.
-type Streams = (Vec<[f32; 3]>, Option<Vec<[f32; 3]>>, Option<Vec<[f32; 4]>>);
+/// Skinned streams of a primitive, interleaved as glTF stores them, and their box.
+type Streams = (Vec<[f32; 3]>, Option<Vec<[f32; 3]>>, Option<Vec<[f32; 4]>>, Aabb);
 
 /// Deinterleaves the bind-pose streams, skins them with `skin` (the call of the chosen
 /// path) and interleaves the outputs.
@@ -778,9 +783,10 @@ fn skin_streams(
     let mut out_n = nrm.as_ref().map(|n| Vec3Buffer::zeroed(n.len()));
     let tan = tan.map(Vec4Buffer::from_interleaved);
     let mut out_t = tan.as_ref().map(|t| Vec4Buffer::zeroed(t.len()));
+    let mut bounds = Aabb::EMPTY;
     {
         let mut input = SkinInput::new(pos.planes());
-        let mut output = SkinOutput::new(out.planes_mut());
+        let mut output = SkinOutput::new(out.planes_mut()).with_bounds(&mut bounds);
         if let (Some(n), Some(o)) = (&nrm, &mut out_n) {
             input = input.with_normals(n.planes());
             output = output.with_normals(o.planes_mut());
@@ -791,7 +797,8 @@ fn skin_streams(
         }
         skin(&input, &mut output)?;
     }
-    Ok((out.to_interleaved(), out_n.map(|b| b.to_interleaved()), out_t.map(|b| b.to_interleaved())))
+    let (n, t) = (out_n.map(|b| b.to_interleaved()), out_t.map(|b| b.to_interleaved()));
+    Ok((out.to_interleaved(), n, t, bounds))
 }
 
 /// Per-vertex values of a reordered primitive back in the original vertex order.
