@@ -65,13 +65,7 @@ impl<'a, J: JointIndex, W: Weight> CompactInfluences<'a, J, W> {
     /// [`Error::WeightBeyondCount`].
     pub fn new(influences: Influences<'a, J, W>, counts: &'a [u8]) -> Result<Self, Error> {
         let n = influences.len();
-        if counts.len() != n {
-            return Err(Error::LengthMismatch {
-                stream: Stream::Counts,
-                expected: n,
-                found: counts.len(),
-            });
-        }
+        check_len(Stream::Counts, n, counts.len())?;
         let slots = influences.slots();
         let planes = influences.weight_planes();
         for (vertex, &count) in counts.iter().enumerate() {

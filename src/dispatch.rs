@@ -14,15 +14,15 @@ use crate::backend::x86_64;
 use crate::bounds::Aabb;
 use crate::compact::CompactInfluences;
 use crate::error::{Error, Stream, check_len};
-use crate::kernel::Job;
+use crate::job::Job;
 use crate::palette::JointMatrix;
 use crate::streams::{
-    Influences, JointIndex, MAX_INFLUENCES, Unorm8, Unorm16, Vec3Planes, Vec3PlanesMut, Vec4Planes,
-    Vec4PlanesMut, Weight,
+    AnyInfluences, Influences, InfluencesVisitor, JointIndex, MAX_INFLUENCES, Unorm8, Unorm16,
+    Vec3Planes, Vec3PlanesMut, Vec4Planes, Vec4PlanesMut, Weight,
 };
 
 /// The vertex streams to skin. Positions are always read; normals and tangents only
-/// when the matching output stream is given.
+/// when the matching output stream is given (their lengths are checked either way).
 #[derive(Clone, Copy, Debug)]
 pub struct SkinInput<'a> {
     /// Bind-pose positions.
@@ -132,13 +132,28 @@ impl<'a> SkinOutput<'a> {
     }
 }
 
-/// Per-call options.
+/// Per-call options: `SkinOptions::default()`, then the `with_*` setters. Non-exhaustive,
+/// so options can be added without breaking callers.
+///
+/// ```
+/// let o = skinning::SkinOptions::default().with_renormalize(true);
+/// assert!(o.renormalize);
+/// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct SkinOptions {
     /// Rescale skinned normals and tangent xyz to unit length (step 5 of the arithmetic
     /// contract). Off by default: blended rotations shorten normals slightly, and most
     /// renderers normalise per pixel anyway.
     pub renormalize: bool,
+}
+
+impl SkinOptions {
+    /// Sets [`renormalize`](Self::renormalize).
+    pub const fn with_renormalize(mut self, on: bool) -> Self {
+        self.renormalize = on;
+        self
+    }
 }
 
 /// A skinning backend: one instruction set the kernel is compiled for.
@@ -154,7 +169,7 @@ pub enum Backend {
     Sse2,
     /// x86_64 AVX2, 8 lanes.
     Avx2,
-    /// x86_64 AVX-512 (F, VL, BW, DQ), 16 lanes.
+    /// x86_64 AVX-512 (the `avx512f` subset only: detected and used), 16 lanes.
     Avx512,
     /// aarch64 NEON, 4 lanes.
     Neon,
@@ -165,7 +180,9 @@ pub enum Backend {
 }
 
 impl Backend {
-    /// Every backend, in no particular order of preference.
+    /// Every backend: scalar, then the x86_64 ones narrowest to widest, NEON, simd128
+    /// and portable. Not an order of preference across targets ([`Backend::detect`]
+    /// makes the choice).
     pub const ALL: [Backend; 7] = [
         Backend::Scalar,
         Backend::Sse2,
@@ -216,7 +233,9 @@ impl Backend {
         detect()
     }
 
-    /// The backends that can run here, fastest last.
+    /// The backends that can run here, in the order of [`Backend::ALL`]: on x86_64 the
+    /// widest (fastest) native one last, before `Portable` when the `nightly` feature
+    /// compiles it in.
     pub fn available() -> impl Iterator<Item = Backend> {
         Self::ALL.into_iter().filter(|b| b.is_available())
     }
@@ -255,6 +274,35 @@ impl Backend {
         self.skin_counted(palette, plain, counts, input, output, options, run_one)
     }
 
+    /// [`Backend::skin`] for influences whose types are chosen at run time: one match
+    /// on the type pair, then exactly [`Backend::skin`].
+    ///
+    /// # Errors
+    /// As [`Backend::skin`].
+    pub fn skin_any(
+        self,
+        palette: &[JointMatrix],
+        influences: &AnyInfluences<'_>,
+        input: &SkinInput<'_>,
+        output: &mut SkinOutput<'_>,
+        options: SkinOptions,
+    ) -> Result<(), Error> {
+        struct Call<'c, 'i, 'o> {
+            backend: Backend,
+            palette: &'c [JointMatrix],
+            input: &'c SkinInput<'i>,
+            output: &'c mut SkinOutput<'o>,
+            options: SkinOptions,
+        }
+        impl InfluencesVisitor for Call<'_, '_, '_> {
+            type Output = Result<(), Error>;
+            fn visit<J: JointIndex, W: Weight>(self, i: &Influences<'_, J, W>) -> Self::Output {
+                self.backend.skin(self.palette, i, self.input, self.output, self.options)
+            }
+        }
+        influences.visit(Call { backend: self, palette, input, output, options })
+    }
+
     /// Every skinning entry point: validate, run the job with its per-vertex counts
     /// (`None` for plain influences) through `runner` (one call, or the parallel split),
     /// then write the box it returns if one was asked for.
@@ -267,33 +315,87 @@ impl Backend {
         input: &SkinInput<'_>,
         output: &mut SkinOutput<'_>,
         options: SkinOptions,
-        runner: impl FnOnce(Backend, Job<'_, J, W>) -> Option<Aabb>,
+        runner: impl FnOnce(Token, Job<'_, J, W>) -> Option<Aabb>,
     ) -> Result<(), Error> {
-        if !self.is_available() {
-            return Err(Error::BackendUnavailable { backend: self.name() });
+        let token = self.token().ok_or(Error::BackendUnavailable { backend: self.name() })?;
+        run_validated(token, palette, influences, counts, input, output, options, runner)
+    }
+}
+
+impl core::str::FromStr for Backend {
+    type Err = ParseBackendError;
+
+    /// Parses a [`Backend::name`] (`"avx2"`), exactly (lower case).
+    ///
+    /// # Errors
+    /// [`ParseBackendError`], which keeps the name it was given.
+    fn from_str(s: &str) -> Result<Self, ParseBackendError> {
+        Backend::ALL.into_iter().find(|b| b.name() == s).ok_or_else(|| ParseBackendError::new(s))
+    }
+}
+
+/// A backend name that [`Backend::from_str`](core::str::FromStr) does not know. It keeps
+/// the name (its first [`ParseBackendError::KEPT`] bytes, cut on a character boundary)
+/// without allocating, so it works without `alloc`.
+///
+/// ```
+/// let e = "avx3".parse::<skinning::Backend>().unwrap_err();
+/// assert_eq!(e.name(), "avx3");
+/// assert!(e.to_string().starts_with("unknown backend `avx3`"));
+/// ```
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub struct ParseBackendError {
+    bytes: [u8; ParseBackendError::KEPT],
+    len: u8,
+    truncated: bool,
+}
+
+impl ParseBackendError {
+    /// How many bytes of the name are kept.
+    pub const KEPT: usize = 32;
+
+    fn new(name: &str) -> Self {
+        let mut len = name.len().min(Self::KEPT);
+        while !name.is_char_boundary(len) {
+            len -= 1;
         }
-        let mut job = job(palette, influences, input, output, options)?;
-        job.counts = counts;
-        let bounds = runner(self, job);
-        if let (Some(out), Some(b)) = (&mut output.bounds, bounds) {
-            **out = b.canonical();
+        let mut bytes = [0; Self::KEPT];
+        bytes[..len].copy_from_slice(&name.as_bytes()[..len]);
+        Self { bytes, len: len as u8, truncated: len < name.len() }
+    }
+
+    /// The name that was given (cut to [`ParseBackendError::KEPT`] bytes).
+    pub fn name(&self) -> &str {
+        core::str::from_utf8(&self.bytes[..usize::from(self.len)]).unwrap_or_default()
+    }
+
+    /// Whether [`name`](Self::name) is shorter than the name that was given.
+    pub fn is_truncated(&self) -> bool {
+        self.truncated
+    }
+}
+
+impl core::fmt::Debug for ParseBackendError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("ParseBackendError")
+            .field("name", &self.name())
+            .field("truncated", &self.truncated)
+            .finish()
+    }
+}
+
+impl core::fmt::Display for ParseBackendError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let more = if self.truncated { "…" } else { "" };
+        write!(f, "unknown backend `{}{more}`; known:", self.name())?;
+        for (i, b) in Backend::ALL.into_iter().enumerate() {
+            write!(f, "{}{}", if i == 0 { " " } else { ", " }, b.name())?;
         }
         Ok(())
     }
 }
 
-impl core::str::FromStr for Backend {
-    type Err = Error;
-
-    /// Parses a [`Backend::name`] (`"avx2"`); an unknown name is
-    /// [`Error::BackendUnavailable`] with the name `"unknown"`.
-    fn from_str(s: &str) -> Result<Self, Error> {
-        Backend::ALL
-            .into_iter()
-            .find(|b| b.name() == s)
-            .ok_or(Error::BackendUnavailable { backend: "unknown" })
-    }
-}
+impl core::error::Error for ParseBackendError {}
 
 impl core::fmt::Display for Backend {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
@@ -304,12 +406,17 @@ impl core::fmt::Display for Backend {
 /// Linear blend skinning: `x = Σ_k w_k · K[j_k] · X` for every vertex, with the fastest
 /// backend available (see [`Backend::detect`]).
 ///
-/// Checks, in O(1): every input and output stream has `influences.len()` vertices, each
-/// requested output stream has its input, and the palette covers
-/// [`Influences::max_joint`]. No allocation; nothing is written on error.
+/// Checks, in O(1): every given input and output stream has `influences.len()`
+/// vertices (input normals and tangents too when their output is off), each requested
+/// output stream has its input, and the palette covers [`Influences::max_joint`]. No
+/// allocation; nothing is written on error.
 ///
 /// # Errors
-/// [`Error::LengthMismatch`] naming the stream, [`Error::MissingInput`],
+/// In the order checked: [`Error::BackendUnavailable`] (only from [`Backend::skin`] and
+/// the other per-backend calls, before any input is looked at); [`Error::LengthMismatch`]
+/// naming the stream, for positions, output positions, input normals and input
+/// tangents; then for normals, then tangents, [`Error::MissingInput`] (the output given
+/// without its input) and [`Error::LengthMismatch`] for the output; last
 /// [`Error::PaletteTooShort`].
 ///
 /// # Example
@@ -344,6 +451,22 @@ pub fn skin<J: JointIndex, W: Weight>(
     options: SkinOptions,
 ) -> Result<(), Error> {
     Backend::detect().skin(palette, influences, input, output, options)
+}
+
+/// [`skin`] for influences whose joint and weight types are chosen at run time
+/// ([`AnyInfluences`], e.g. from [`crate::AnyInfluenceBuffer::from_gltf`]): the type
+/// pair is matched once per call, then the call is exactly [`skin`].
+///
+/// # Errors
+/// As [`skin`].
+pub fn skin_any(
+    palette: &[JointMatrix],
+    influences: &AnyInfluences<'_>,
+    input: &SkinInput<'_>,
+    output: &mut SkinOutput<'_>,
+    options: SkinOptions,
+) -> Result<(), Error> {
+    Backend::detect().skin_any(palette, influences, input, output, options)
 }
 
 /// [`skin`] for compacted influences ([`crate::compact`]): each group of
@@ -402,11 +525,18 @@ pub(crate) fn job<'a, J: JointIndex, W: Weight>(
     let n = influences.len();
     check_len(Stream::Positions, n, input.positions.len())?;
     check_len(Stream::OutPositions, n, output.positions.len())?;
+    // A given input stream is checked even when its output is off: a wrong length is a
+    // bug in the caller's data either way.
+    if let Some(i) = &input.normals {
+        check_len(Stream::Normals, n, i.len())?;
+    }
+    if let Some(i) = &input.tangents {
+        check_len(Stream::Tangents, n, i.len())?;
+    }
     let nrm = match (&output.normals, &input.normals) {
         (None, _) => None,
         (Some(_), None) => return Err(Error::MissingInput { stream: Stream::Normals }),
         (Some(o), Some(i)) => {
-            check_len(Stream::Normals, n, i.len())?;
             check_len(Stream::OutNormals, n, o.len())?;
             Some(i.planes())
         }
@@ -415,7 +545,6 @@ pub(crate) fn job<'a, J: JointIndex, W: Weight>(
         (None, _) => None,
         (Some(_), None) => return Err(Error::MissingInput { stream: Stream::Tangents }),
         (Some(o), Some(i)) => {
-            check_len(Stream::Tangents, n, i.len())?;
             check_len(Stream::OutTangents, n, o.len())?;
             let [x, y, z] = i.xyz().planes();
             Some([x, y, z, i.w()])
@@ -449,6 +578,28 @@ pub(crate) fn job<'a, J: JointIndex, W: Weight>(
     })
 }
 
+/// Validates a call for a backend already found available, runs it through `runner`
+/// and writes the box it returns if one was asked for.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn run_validated<J: JointIndex, W: Weight>(
+    token: Token,
+    palette: &[JointMatrix],
+    influences: &Influences<'_, J, W>,
+    counts: Option<&[u8]>,
+    input: &SkinInput<'_>,
+    output: &mut SkinOutput<'_>,
+    options: SkinOptions,
+    runner: impl FnOnce(Token, Job<'_, J, W>) -> Option<Aabb>,
+) -> Result<(), Error> {
+    let mut job = job(palette, influences, input, output, options)?;
+    job.counts = counts;
+    let bounds = runner(token, job);
+    if let (Some(out), Some(b)) = (&mut output.bounds, bounds) {
+        **out = b.canonical();
+    }
+    Ok(())
+}
+
 fn is_compiled(b: Backend) -> bool {
     match b {
         Backend::Scalar => true,
@@ -460,22 +611,48 @@ fn is_compiled(b: Backend) -> bool {
 }
 
 fn is_available(b: Backend) -> bool {
-    match b {
-        Backend::Scalar => true,
-        #[cfg(target_arch = "x86_64")]
-        Backend::Sse2 => x86_64::Sse2::new().is_some(),
-        #[cfg(target_arch = "x86_64")]
-        Backend::Avx2 => x86_64::Avx2::new().is_some(),
-        #[cfg(target_arch = "x86_64")]
-        Backend::Avx512 => x86_64::Avx512::new().is_some(),
-        #[cfg(target_arch = "aarch64")]
-        Backend::Neon => neon::Neon::new().is_some(),
-        #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
-        Backend::Simd128 => simd128::Simd128::new().is_some(),
-        #[cfg(feature = "nightly")]
-        Backend::Portable => portable::Portable::new().is_some(),
-        #[allow(unreachable_patterns)]
-        _ => false,
+    b.token().is_some()
+}
+
+/// A backend found available: its proof token, so running it detects nothing again
+/// (the check happens once per call, in [`Backend::skin_counted`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Token {
+    Scalar,
+    #[cfg(target_arch = "x86_64")]
+    Sse2(x86_64::Sse2),
+    #[cfg(target_arch = "x86_64")]
+    Avx2(x86_64::Avx2),
+    #[cfg(target_arch = "x86_64")]
+    Avx512(x86_64::Avx512),
+    #[cfg(target_arch = "aarch64")]
+    Neon(neon::Neon),
+    #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+    Simd128(simd128::Simd128),
+    #[cfg(feature = "nightly")]
+    Portable(portable::Portable),
+}
+
+impl Backend {
+    /// The backend's token, if it can run here.
+    pub(crate) fn token(self) -> Option<Token> {
+        match self {
+            Backend::Scalar => Some(Token::Scalar),
+            #[cfg(target_arch = "x86_64")]
+            Backend::Sse2 => x86_64::Sse2::new().map(Token::Sse2),
+            #[cfg(target_arch = "x86_64")]
+            Backend::Avx2 => x86_64::Avx2::new().map(Token::Avx2),
+            #[cfg(target_arch = "x86_64")]
+            Backend::Avx512 => x86_64::Avx512::new().map(Token::Avx512),
+            #[cfg(target_arch = "aarch64")]
+            Backend::Neon => neon::Neon::new().map(Token::Neon),
+            #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+            Backend::Simd128 => simd128::Simd128::new().map(Token::Simd128),
+            #[cfg(feature = "nightly")]
+            Backend::Portable => portable::Portable::new().map(Token::Portable),
+            #[allow(unreachable_patterns)]
+            _ => None,
+        }
     }
 }
 
@@ -522,27 +699,24 @@ fn detect() -> Backend {
 /// per backend and type pair). Funnelled through six concrete functions, the kernels
 /// are compiled once, in this crate, and callers only instantiate this small match.
 /// One job on the calling thread; its box.
-pub(crate) fn run_one<J: JointIndex, W: Weight>(
-    b: Backend,
-    mut job: Job<'_, J, W>,
-) -> Option<Aabb> {
+pub(crate) fn run_one<J: JointIndex, W: Weight>(t: Token, mut job: Job<'_, J, W>) -> Option<Aabb> {
     if job.len > 0 {
-        run(b, &mut job);
+        run(t, &mut job);
     }
     job.bounds
 }
 
-fn run<J: JointIndex, W: Weight>(b: Backend, job: &mut Job<'_, J, W>) {
+fn run<J: JointIndex, W: Weight>(t: Token, job: &mut Job<'_, J, W>) {
     macro_rules! concrete {
         ($($j:ty, $w:ty;)*) => {$({
             // An item inside a generic function is not generic itself: it is compiled
             // once, here, whoever instantiates `run`.
             #[inline(never)]
-            fn concrete(b: Backend, job: &mut Job<'_, $j, $w>) {
-                run_concrete(b, job);
+            fn concrete(t: Token, job: &mut Job<'_, $j, $w>) {
+                run_concrete(t, job);
             }
             if let Some(mut concrete_job) = job.retype::<$j, $w>() {
-                concrete(b, &mut concrete_job);
+                concrete(t, &mut concrete_job);
                 let bounds = concrete_job.bounds;
                 job.bounds = bounds;
                 return;
@@ -563,47 +737,62 @@ fn run<J: JointIndex, W: Weight>(b: Backend, job: &mut Job<'_, J, W>) {
     debug_assert!(false, "a joint or weight type outside the sealed set");
 }
 
-/// Runs a backend. The caller checked [`is_available`]; a backend that turns out to be
-/// missing falls back to scalar, which computes the same bits.
-fn run_concrete<J: JointIndex, W: Weight>(b: Backend, job: &mut Job<'_, J, W>) {
-    match b {
+/// Runs a backend through its token.
+fn run_concrete<J: JointIndex, W: Weight>(t: Token, job: &mut Job<'_, J, W>) {
+    match t {
+        Token::Scalar => Scalar.skin(job),
         #[cfg(target_arch = "x86_64")]
-        Backend::Sse2 => {
-            if let Some(t) = x86_64::Sse2::new() {
-                return t.skin(job);
-            }
-        }
+        Token::Sse2(t) => t.skin(job),
         #[cfg(target_arch = "x86_64")]
-        Backend::Avx2 => {
-            if let Some(t) = x86_64::Avx2::new() {
-                return t.skin(job);
-            }
-        }
+        Token::Avx2(t) => t.skin(job),
         #[cfg(target_arch = "x86_64")]
-        Backend::Avx512 => {
-            if let Some(t) = x86_64::Avx512::new() {
-                return t.skin(job);
-            }
-        }
+        Token::Avx512(t) => t.skin(job),
         #[cfg(target_arch = "aarch64")]
-        Backend::Neon => {
-            if let Some(t) = neon::Neon::new() {
-                return t.skin(job);
-            }
-        }
+        Token::Neon(t) => t.skin(job),
         #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
-        Backend::Simd128 => {
-            if let Some(t) = simd128::Simd128::new() {
-                return t.skin(job);
-            }
-        }
+        Token::Simd128(t) => t.skin(job),
         #[cfg(feature = "nightly")]
-        Backend::Portable => {
-            if let Some(t) = portable::Portable::new() {
-                return t.skin(job);
-            }
-        }
-        _ => {}
+        Token::Portable(t) => t.skin(job),
     }
-    Scalar.skin(job);
+}
+
+impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
+    /// The same job seen with joint type `J2` and weight type `W2`, if those are the
+    /// types it has (`None` otherwise). Lets the generic entry points hand a job to a
+    /// non-generic function for its concrete types.
+    pub(crate) fn retype<J2: JointIndex, W2: Weight>(&mut self) -> Option<Job<'_, J2, W2>> {
+        use core::any::TypeId;
+        if TypeId::of::<J>() != TypeId::of::<J2>() || TypeId::of::<W>() != TypeId::of::<W2>() {
+            return None;
+        }
+        // Same types, so each cast is the identity and cannot fail.
+        let mut joints: [&[J2]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
+        let mut weights: [&[W2]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
+        for (d, s) in joints.iter_mut().zip(self.joints) {
+            *d = bytemuck::try_cast_slice(s).ok()?;
+        }
+        for (d, s) in weights.iter_mut().zip(self.weights) {
+            *d = bytemuck::try_cast_slice(s).ok()?;
+        }
+        let [a, b, c] = &mut self.out_pos;
+        Some(Job {
+            palette: self.palette,
+            joints,
+            weights,
+            slots: self.slots,
+            counts: self.counts,
+            len: self.len,
+            renormalize: self.renormalize,
+            pos: self.pos,
+            nrm: self.nrm,
+            tan: self.tan,
+            out_pos: [a, b, c],
+            out_nrm: self.out_nrm.as_mut().map(|[a, b, c]| [&mut **a, &mut **b, &mut **c]),
+            out_tan: self
+                .out_tan
+                .as_mut()
+                .map(|[a, b, c, d]| [&mut **a, &mut **b, &mut **c, &mut **d]),
+            bounds: self.bounds,
+        })
+    }
 }

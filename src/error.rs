@@ -5,6 +5,7 @@ use core::fmt;
 
 /// Which data stream an error is about.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum Stream {
     /// Vertex positions (input).
     Positions,
@@ -48,6 +49,8 @@ pub enum Stream {
     Permutation,
     /// A per-vertex stream being put into or out of a vertex order.
     VertexData,
+    /// An interleaved vertex buffer being written (lengths in bytes).
+    VertexBuffer,
 }
 
 /// Everything that can be wrong with the input to this crate.
@@ -237,6 +240,26 @@ pub enum Error {
         /// The multiple it must be of.
         group: usize,
     },
+    /// An attribute of an interleaved vertex layout does not fit in one vertex: its
+    /// bytes `offset..offset + size` go past `stride`.
+    AttributeOutsideStride {
+        /// The attribute ([`Stream::OutPositions`], [`Stream::OutNormals`] or
+        /// [`Stream::OutTangents`]).
+        stream: Stream,
+        /// Its byte offset within a vertex.
+        offset: usize,
+        /// Its size in bytes.
+        size: usize,
+        /// The layout's stride.
+        stride: usize,
+    },
+    /// Two attributes of an interleaved vertex layout share bytes.
+    AttributesOverlap {
+        /// The attribute with the lower offset.
+        first: Stream,
+        /// The attribute it overlaps.
+        second: Stream,
+    },
 }
 
 impl fmt::Display for Stream {
@@ -260,6 +283,7 @@ impl fmt::Display for Stream {
             Stream::Counts => f.write_str("influence counts"),
             Stream::Permutation => f.write_str("vertex permutation"),
             Stream::VertexData => f.write_str("per-vertex data"),
+            Stream::VertexBuffer => f.write_str("vertex buffer (bytes)"),
         }
     }
 }
@@ -339,6 +363,14 @@ impl fmt::Display for Error {
                     "vertex range {start}..{end} is not within the {len} vertices of the view"
                 )
             }
+            Error::AttributeOutsideStride { stream, offset, size, stride } => write!(
+                f,
+                "{stream}: bytes {offset}..{} of a vertex go past the stride of {stride} bytes",
+                offset.saturating_add(size)
+            ),
+            Error::AttributesOverlap { first, second } => {
+                write!(f, "{first} and {second} overlap in the vertex layout")
+            }
             Error::UnalignedSplit { at, group } => write!(
                 f,
                 "compacted influences cut at vertex {at}, which is not a multiple of the {group}-vertex group"
@@ -365,4 +397,14 @@ pub(crate) fn check_range(start: usize, end: usize, len: usize) -> Result<(), Er
 #[inline]
 pub(crate) fn check_len(stream: Stream, expected: usize, found: usize) -> Result<(), Error> {
     if found == expected { Ok(()) } else { Err(Error::LengthMismatch { stream, expected, found }) }
+}
+
+/// [`Error::LengthMismatch`] unless `found ≥ needed` (`expected` is then the least length
+/// that would do).
+pub(crate) fn check_at_least(stream: Stream, needed: usize, found: usize) -> Result<(), Error> {
+    if found >= needed {
+        Ok(())
+    } else {
+        Err(Error::LengthMismatch { stream, expected: needed, found })
+    }
 }

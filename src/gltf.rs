@@ -36,7 +36,7 @@ use alloc::vec::Vec;
 use core::fmt;
 use glam::{Affine3A, Mat4};
 
-use crate::error::{Error, Stream};
+use crate::error::{Error, Stream, check_at_least, check_len};
 #[cfg(feature = "alloc")]
 use crate::palette::JointMatrix;
 #[cfg(feature = "alloc")]
@@ -73,24 +73,12 @@ pub fn copy_strided<T: bytemuck::Pod>(
     out: &mut [T],
 ) -> Result<(), Error> {
     let size = core::mem::size_of::<T>();
-    if stride < size {
-        return Err(Error::LengthMismatch {
-            stream: Stream::Interleaved,
-            expected: size,
-            found: stride,
-        });
-    }
+    check_at_least(Stream::Interleaved, size, stride)?;
     let needed = match out.len() {
         0 => 0,
         n => (n - 1).saturating_mul(stride).saturating_add(size),
     };
-    if bytes.len() < needed {
-        return Err(Error::LengthMismatch {
-            stream: Stream::Interleaved,
-            expected: needed,
-            found: bytes.len(),
-        });
-    }
+    check_at_least(Stream::Interleaved, needed, bytes.len())?;
     for (i, o) in out.iter_mut().enumerate() {
         let at = i * stride;
         *o = bytemuck::pod_read_unaligned(&bytes[at..at + size]);
@@ -122,13 +110,7 @@ pub fn inverse_binds_from_column_major_into(
     src: &[[f32; 16]],
     out: &mut [Affine3A],
 ) -> Result<(), Error> {
-    if src.len() != out.len() {
-        return Err(Error::LengthMismatch {
-            stream: Stream::InverseBinds,
-            expected: src.len(),
-            found: out.len(),
-        });
-    }
+    check_len(Stream::InverseBinds, src.len(), out.len())?;
     for (o, m) in out.iter_mut().zip(src) {
         *o = inverse_bind_from_column_major(m);
     }
@@ -237,14 +219,7 @@ impl GltfSkeleton {
         inverse_binds: &[Affine3A],
     ) -> Result<Self, GltfError> {
         let node_count = node_parents.len();
-        if inverse_binds.len() != joints.len() {
-            return Err(Error::LengthMismatch {
-                stream: Stream::InverseBinds,
-                expected: joints.len(),
-                found: inverse_binds.len(),
-            }
-            .into());
-        }
+        check_len(Stream::InverseBinds, joints.len(), inverse_binds.len())?;
         // Which nodes are in the skeleton, and each one's depth.
         let mut joint_of: Vec<Option<usize>> = alloc::vec![None; node_count];
         let mut member = alloc::vec![false; node_count];
@@ -357,27 +332,9 @@ impl GltfSkeleton {
         palette: &mut [JointMatrix],
     ) -> Result<(), Error> {
         let needed = self.nodes.iter().max().map_or(0, |&n| n + 1);
-        if node_locals.len() < needed {
-            return Err(Error::LengthMismatch {
-                stream: Stream::LocalTransforms,
-                expected: needed,
-                found: node_locals.len(),
-            });
-        }
-        if palette.len() != self.joint_count() {
-            return Err(Error::LengthMismatch {
-                stream: Stream::Palette,
-                expected: self.joint_count(),
-                found: palette.len(),
-            });
-        }
-        if scratch.locals.len() != self.nodes.len() {
-            return Err(Error::LengthMismatch {
-                stream: Stream::LocalTransforms,
-                expected: self.nodes.len(),
-                found: scratch.locals.len(),
-            });
-        }
+        check_at_least(Stream::LocalTransforms, needed, node_locals.len())?;
+        check_len(Stream::Palette, self.joint_count(), palette.len())?;
+        check_len(Stream::LocalTransforms, self.nodes.len(), scratch.locals.len())?;
         for (l, &n) in scratch.locals.iter_mut().zip(&self.nodes) {
             *l = node_locals[n].to_affine();
         }

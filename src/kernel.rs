@@ -19,33 +19,9 @@
 //! per block. Gathering each of the 12 elements for L vertices instead costs 12 gathers
 //! per influence; see ARCHITECTURE.md for the measured alternatives.
 //!
-//! # The arithmetic contract
-//! Every backend computes exactly this, in binary32 with round-to-nearest-even, one
-//! rounding per operation, no fused multiply-add, IEEE `sqrt` and division:
-//!
-//! 1. **Weights.** `f32` weights as given; quantised ones `q as f32 / 255.0` or
-//!    `q as f32 / 65535.0` (one correctly rounded division).
-//! 2. **Blend**, for each of the 12 matrix elements `e` (row-major `[K | t]`):
-//!    `m_e = w_0·K[j_0]_e`, then for `k = 1 … K−1` in slot order
-//!    `m_e = m_e + w_k·K[j_k]_e`. Every slot takes part, zero weights included (so a
-//!    non-finite palette entry reached with weight 0 still yields NaN, on every
-//!    backend alike). With one slot, a block whose weights are all exactly 1 (every
-//!    normalised one-slot vertex) skips the multiply: `1·x` is `x` for every float, so
-//!    the bits are these (only a NaN's payload could differ, which the contract leaves
-//!    open, below).
-//! 3. **Positions**: `p'_r = ((m_r0·x + m_r1·y) + m_r2·z) + m_r3` for rows `r = 0, 1, 2`.
-//! 4. **Normals and tangent xyz**: `n'_r = (m_r0·nx + m_r1·ny) + m_r2·nz`.
-//! 5. **Renormalisation** (if asked): `s = (n'_0·n'_0 + n'_1·n'_1) + n'_2·n'_2`; if
-//!    `s > 0`, `n'' = n' / sqrt(s)` per component, else `n'` unchanged (zero stays zero,
-//!    NaN stays NaN).
-//! 6. **Tangent w** is copied bit for bit.
-//!
-//! NaN results are NaN on every backend, but which NaN (sign and payload) is not part of
-//! the contract, and it differs between backends on one CPU (scalar `0xffc00000`, AVX2
-//! `0x7fc00000` for the same vertex on x86): invalid operations give the target's default
-//! NaN, and which operand's payload propagates depends on operand order, which vectorised
-//! code does not preserve. With validated influences a
-//! NaN can only come from a non-finite palette entry.
+//! # The contract
+//! The arithmetic this module implements, and every backend therefore follows, is stated
+//! once, in [`crate::contract`].
 //!
 //! Tails: the last `n mod LANES` vertices run through the one-lane (scalar) instance of
 //! this same kernel for the same slot count and streams. That is the contract's
@@ -55,302 +31,36 @@
 //! copy), which cut the library's release build by 31 % (ARCHITECTURE.md, measured
 //! alternatives).
 //!
-//! This module is safe code: it never uses `unsafe`, and it indexes the palette with
-//! bounds-checked indexing (joint ranges were validated up front, so the checks never
-//! fail; they cost one predicted branch per influence).
+//! This module is safe code: it never uses `unsafe`. Palette entries are read through
+//! [`Gather`]: the portable default indexes the palette with a bounds check per
+//! influence; backends that load unchecked (`Simd::UNCHECKED_GATHER`) range-check each
+//! slot's block once instead (joint ranges were validated up front, so neither check
+//! ever fails).
 
 use crate::bounds::Aabb;
 use crate::compact::GROUP;
+use crate::job::Job;
 use crate::lanes::{Gather, MAX_LANES, Simd};
 use crate::palette::JointMatrix;
 use crate::streams::{JointIndex, MAX_INFLUENCES, Weight};
 
-/// Everything one skinning call needs, already validated: all planes have length `len`,
-/// every joint is below `palette.len()`, `joints.len() == weights.len()` is in 1..=8.
-pub(crate) struct Job<'a, J, W> {
-    pub palette: &'a [JointMatrix],
-    pub joints: [&'a [J]; MAX_INFLUENCES],
-    pub weights: [&'a [W]; MAX_INFLUENCES],
-    pub slots: usize,
-    /// Per-vertex slot counts of compacted influences (`len` entries in `1..=slots`):
-    /// see [`select`]. `None`: every vertex blends all `slots`.
-    pub counts: Option<&'a [u8]>,
-    pub len: usize,
-    pub renormalize: bool,
-    /// Input planes: x, y, z of positions; normals (empty when off); tangents x, y, z, w.
-    pub pos: [&'a [f32]; 3],
-    pub nrm: Option<[&'a [f32]; 3]>,
-    pub tan: Option<[&'a [f32]; 4]>,
-    pub out_pos: [&'a mut [f32]; 3],
-    pub out_nrm: Option<[&'a mut [f32]; 3]>,
-    pub out_tan: Option<[&'a mut [f32]; 4]>,
-    /// The box of the positions written so far, when asked for (`None`: not computed).
-    /// Every run merges the box of its vertices into it (see [`crate::bounds`]).
-    pub bounds: Option<Aabb>,
-}
-
-impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
-    /// The same job seen with joint type `J2` and weight type `W2`, if those are the
-    /// types it has (`None` otherwise). Lets the generic entry points hand a job to a
-    /// non-generic function for its concrete types.
-    pub(crate) fn retype<J2: JointIndex, W2: Weight>(&mut self) -> Option<Job<'_, J2, W2>> {
-        use core::any::TypeId;
-        if TypeId::of::<J>() != TypeId::of::<J2>() || TypeId::of::<W>() != TypeId::of::<W2>() {
-            return None;
-        }
-        // Same types, so each cast is the identity and cannot fail.
-        let mut joints: [&[J2]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
-        let mut weights: [&[W2]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
-        for (d, s) in joints.iter_mut().zip(self.joints) {
-            *d = bytemuck::try_cast_slice(s).ok()?;
-        }
-        for (d, s) in weights.iter_mut().zip(self.weights) {
-            *d = bytemuck::try_cast_slice(s).ok()?;
-        }
-        let [a, b, c] = &mut self.out_pos;
-        Some(Job {
-            palette: self.palette,
-            joints,
-            weights,
-            slots: self.slots,
-            counts: self.counts,
-            len: self.len,
-            renormalize: self.renormalize,
-            pos: self.pos,
-            nrm: self.nrm,
-            tan: self.tan,
-            out_pos: [a, b, c],
-            out_nrm: self.out_nrm.as_mut().map(|[a, b, c]| [&mut **a, &mut **b, &mut **c]),
-            out_tan: self
-                .out_tan
-                .as_mut()
-                .map(|[a, b, c, d]| [&mut **a, &mut **b, &mut **c, &mut **d]),
-            bounds: self.bounds,
-        })
-    }
-}
-
-impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
-    /// The same job for vertices `from..len` only (`from ≤ len`).
-    pub(crate) fn suffix(&mut self, from: usize) -> Job<'_, J, W> {
-        let len = self.len;
-        self.range(from, len)
-    }
-
-    /// The same job for vertices `from..to` only (`from ≤ to ≤ len`), with an empty box
-    /// of its own when boxes are on (merge it back with [`Job::merge_bounds`]).
-    pub(crate) fn range(&mut self, from: usize, to: usize) -> Job<'_, J, W> {
-        // Slot planes past `slots` and absent streams are empty: they stay empty.
-        fn cut<T>(from: usize, to: usize) -> impl Fn(&[T]) -> &[T] {
-            move |p| if p.is_empty() { p } else { &p[from..to] }
-        }
-        let [a, b, c] = &mut self.out_pos;
-        Job {
-            palette: self.palette,
-            joints: self.joints.map(cut(from, to)),
-            weights: self.weights.map(cut(from, to)),
-            slots: self.slots,
-            counts: self.counts.map(cut(from, to)),
-            len: to - from,
-            renormalize: self.renormalize,
-            pos: self.pos.map(cut(from, to)),
-            nrm: self.nrm.map(|p| p.map(cut(from, to))),
-            tan: self.tan.map(|p| p.map(cut(from, to))),
-            out_pos: [&mut a[from..to], &mut b[from..to], &mut c[from..to]],
-            out_nrm: self
-                .out_nrm
-                .as_mut()
-                .map(|[a, b, c]| [&mut a[from..to], &mut b[from..to], &mut c[from..to]]),
-            out_tan: self.out_tan.as_mut().map(|[a, b, c, d]| {
-                [&mut a[from..to], &mut b[from..to], &mut c[from..to], &mut d[from..to]]
-            }),
-            bounds: self.bounds.map(|_| Aabb::EMPTY),
-        }
-    }
-
-    /// The job cut in two at vertex `mid` (`mid ≤ len`): the pieces own disjoint parts
-    /// of the outputs, so they can run at once on two threads. Each gets an empty box
-    /// of its own when boxes are on. Compacted pieces count groups from their own first
-    /// vertex: callers cut them on multiples of [`GROUP`].
-    #[cfg_attr(not(feature = "rayon"), allow(dead_code))]
-    pub(crate) fn split_at(self, mid: usize) -> (Job<'a, J, W>, Job<'a, J, W>) {
-        // Slot planes past `slots` are empty and stay empty on both sides.
-        fn cut<T, const P: usize>(p: [&[T]; P], mid: usize) -> ([&[T]; P], [&[T]; P]) {
-            let h = p.map(|p| if p.is_empty() { (p, p) } else { p.split_at(mid) });
-            (h.map(|x| x.0), h.map(|x| x.1))
-        }
-        fn cut_mut<'s, const P: usize>(
-            p: [&'s mut [f32]; P],
-            mid: usize,
-        ) -> ([&'s mut [f32]; P], [&'s mut [f32]; P]) {
-            let mut second: [&'s mut [f32]; P] = core::array::from_fn(|_| Default::default());
-            let mut i = 0;
-            let first = p.map(|q| {
-                let (a, b) = q.split_at_mut(mid);
-                second[i] = b;
-                i += 1;
-                a
-            });
-            (first, second)
-        }
-        fn pair<T>(o: Option<(T, T)>) -> (Option<T>, Option<T>) {
-            o.map_or((None, None), |(a, b)| (Some(a), Some(b)))
-        }
-        let (j0, j1) = cut(self.joints, mid);
-        let (w0, w1) = cut(self.weights, mid);
-        let (c0, c1) = pair(self.counts.map(|c| c.split_at(mid)));
-        let (p0, p1) = cut(self.pos, mid);
-        let (n0, n1) = pair(self.nrm.map(|p| cut(p, mid)));
-        let (t0, t1) = pair(self.tan.map(|p| cut(p, mid)));
-        let (op0, op1) = cut_mut(self.out_pos, mid);
-        let (on0, on1) = pair(self.out_nrm.map(|p| cut_mut(p, mid)));
-        let (ot0, ot1) = pair(self.out_tan.map(|p| cut_mut(p, mid)));
-        let (palette, slots, renormalize) = (self.palette, self.slots, self.renormalize);
-        let bounds = self.bounds.map(|_| Aabb::EMPTY);
-        let first = Job {
-            palette,
-            joints: j0,
-            weights: w0,
-            slots,
-            counts: c0,
-            len: mid,
-            renormalize,
-            pos: p0,
-            nrm: n0,
-            tan: t0,
-            out_pos: op0,
-            out_nrm: on0,
-            out_tan: ot0,
-            bounds,
-        };
-        let second = Job {
-            palette,
-            joints: j1,
-            weights: w1,
-            slots,
-            counts: c1,
-            len: self.len - mid,
-            renormalize,
-            pos: p1,
-            nrm: n1,
-            tan: t1,
-            out_pos: op1,
-            out_nrm: on1,
-            out_tan: ot1,
-            bounds,
-        };
-        (first, second)
-    }
-
-    /// Merges a box into this job's (nothing when boxes are off).
-    pub(crate) fn merge_bounds(&mut self, b: Option<Aabb>) {
-        if let (Some(a), Some(b)) = (&mut self.bounds, b) {
-            *a = a.raw_merge(b);
-        }
-    }
-}
-
-/// A backend's monomorphised entry point: `call::<…, K, N, T>` runs the kernel for K
-/// slots with normals (N) and tangents (T) fixed at compile time. Renormalisation is one
-/// predicted branch per block, not a type parameter: it halves the instances compiled.
-pub(crate) trait Entry: Copy {
-    fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
-        self,
-        job: &mut Job<'_, J, W>,
-    );
-
-    /// A compacted job of at most [`COMPACT_SLOTS`] slots ([`run_compact`]).
-    fn call_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
-        self,
-        job: &mut Job<'_, J, W>,
-    );
-}
-
 /// The most slots a compacted job may have to run in one kernel call that switches slot
 /// count per group ([`run_compact`]): glTF's four. Such an instance holds one block loop
 /// per count, so allowing eight would double every backend's code for the rare meshes
-/// with `JOINTS_1`; those run stretch by stretch instead ([`select`]).
+/// with `JOINTS_1`; those run stretch by stretch instead ([`crate::backend::select`]).
 pub(crate) const COMPACT_SLOTS: usize = 4;
-
-/// Runs a job: a plain one through the instance for its slot count and streams (one
-/// branch per call, none per block or vertex), a compacted one (`job.counts`) group by
-/// group.
-///
-/// Compacted jobs are cut into groups of [`GROUP`] vertices from the first; a group is
-/// blended with the largest count among its vertices. With at most [`COMPACT_SLOTS`]
-/// slots one pass of [`run_compact`] switches count per group; with more, each stretch
-/// of consecutive groups with the same count runs as one plain job with that many
-/// slots. Either way every group starts on a multiple of [`GROUP`], a multiple of every
-/// backend's block, so the slots each vertex blends are the same on every backend: the
-/// bits are too.
-pub(crate) fn select<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W>) {
-    // Up to `COMPACT_SLOTS`, `select_plain` reaches `run_compact`, which reads the counts.
-    let counts = match job.counts {
-        Some(c) if job.slots > COMPACT_SLOTS => c,
-        _ => return select_plain(e, job),
-    };
-    job.counts = None;
-    let (n, slots) = (job.len, job.slots);
-    let count = |at: usize| group_count(counts, at, n, slots);
-    let mut at = 0;
-    let mut k = if n > 0 { count(0) } else { 0 };
-    while at < n {
-        let mut end = (at + GROUP).min(n);
-        let mut next = k;
-        while end < n {
-            next = count(end);
-            if next != k {
-                break;
-            }
-            end = (end + GROUP).min(n);
-        }
-        let mut run = job.range(at, end);
-        run.slots = k;
-        select_plain(e, &mut run);
-        let b = run.bounds;
-        job.merge_bounds(b);
-        (at, k) = (end, next);
-    }
-}
 
 /// The slot count of the group of [`GROUP`] vertices starting at `at` (of `n`): the
 /// largest of its vertices' counts, clamped to `1..=slots` (validated counts already
 /// are; the clamp keeps the dispatch total).
 #[inline(always)]
-fn group_count(counts: &[u8], at: usize, n: usize, slots: usize) -> usize {
+pub(crate) fn group_count(counts: &[u8], at: usize, n: usize, slots: usize) -> usize {
     // A whole group as a fixed-size array: its maximum compiles to a vector reduction.
     let max = match counts.get(at..).and_then(|c| c.first_chunk::<GROUP>()) {
         Some(g) if at + GROUP <= n => g.iter().fold(1, |m, &c| m.max(c)),
         _ => counts.get(at..n).unwrap_or_default().iter().fold(1, |m, &c| m.max(c)),
     };
     usize::from(max).min(slots)
-}
-
-/// Picks the monomorphised instance for a plain job's slot count and streams.
-fn select_plain<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W>) {
-    // `streams!(call, K)` or `streams!(call_compact)`: the instance for the job's streams.
-    macro_rules! streams {
-        ($f:ident $(, $k:literal)?) => {
-            match (job.nrm.is_some(), job.tan.is_some()) {
-                (false, false) => e.$f::<J, W, $($k,)? false, false>(job),
-                (true, false) => e.$f::<J, W, $($k,)? true, false>(job),
-                (false, true) => e.$f::<J, W, $($k,)? false, true>(job),
-                (true, true) => e.$f::<J, W, $($k,)? true, true>(job),
-            }
-        };
-    }
-    match job.slots {
-        // One slot keeps an instance of its own: inside the compacted instance, beside
-        // the other slot counts' loops, it ran 0.89–0.95× (ARCHITECTURE.md).
-        1 => streams!(call, 1),
-        // Two to four slots: the compacted instance runs plain jobs too (one run of
-        // `slots` slots), so each of those block loops is compiled once per backend.
-        2..=COMPACT_SLOTS => streams!(call_compact),
-        5 => streams!(call, 5),
-        6 => streams!(call, 6),
-        7 => streams!(call, 7),
-        _ => streams!(call, 8),
-    }
 }
 
 /// One block's planes: inputs to read and outputs to write, `S::LANES` long from `at`.

@@ -40,11 +40,8 @@
 //! ```
 //!
 //! # The arithmetic contract
-//! Stated once, in the kernel's documentation and in ARCHITECTURE.md/README.md: weights
-//! dequantised by one IEEE division; the 12 matrix elements blended in slot order with
-//! each product rounded before its sum; positions `((m0·x + m1·y) + m2·z) + t`;
-//! directions without `t`; optional renormalisation by IEEE `sqrt` and division; tangent w
-//! copied; no fused multiply-add anywhere. Any NaN compares equal to any NaN.
+//! Every backend computes the same sequence of IEEE binary32 operations, so every backend
+//! returns the same bits; [`contract`] states it.
 //!
 //! # Features
 //! - `std` (default): run-time CPU detection on x86_64; implies `alloc`.
@@ -65,37 +62,55 @@ mod fmath;
 
 pub mod bounds;
 pub mod compact;
+pub mod contract;
 pub mod error;
 pub mod gltf;
 pub mod math;
+#[cfg(feature = "alloc")]
+pub mod mesh;
 pub mod palette;
 pub mod skeleton;
 pub mod streams;
 
 mod backend;
 mod dispatch;
+mod job;
 mod kernel;
 mod lanes;
 #[cfg(feature = "rayon")]
 mod parallel;
+pub mod vertices;
 
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
 struct ReadmeDoctests;
 
+/// The glam this crate's API takes and returns (`Vec3`, `Affine3A`, …): use
+/// `skinning::glam` so your types are this crate's even when you depend on another glam
+/// version yourself.
+pub use glam;
+
 pub use bounds::Aabb;
 #[cfg(feature = "alloc")]
 pub use compact::{CompactBuffer, VertexOrder};
 pub use compact::{CompactInfluences, compact_into};
-pub use dispatch::{Backend, SkinInput, SkinOptions, SkinOutput, skin, skin_compact};
+pub use dispatch::{
+    Backend, ParseBackendError, SkinInput, SkinOptions, SkinOutput, skin, skin_any, skin_compact,
+};
 pub use error::{Error, Stream};
+#[cfg(feature = "alloc")]
+pub use mesh::{Mesh, SkinnedVertices};
 pub use palette::JointMatrix;
 #[cfg(feature = "rayon")]
 pub use parallel::{BatchError, DEFAULT_CHUNK, SkinCall, par_skin};
 #[cfg(feature = "alloc")]
-pub use streams::{InfluenceBuffer, Vec3Buffer, Vec4Buffer};
+pub use streams::{AnyInfluenceBuffer, InfluenceBuffer, PlaneLayout, Vec3Buffer, Vec4Buffer};
 pub use streams::{
-    Influences, JointIndex, MAX_INFLUENCES, SUM_TOLERANCE, Unorm8, Unorm16, Vec3Planes,
-    Vec3PlanesMut, Vec4Planes, Vec4PlanesMut, Weight, WeightSumPolicy, deinterleave_slots,
-    normalize_weights,
+    AnyInfluences, Influences, InfluencesVisitor, JointIndex, JointSet, MAX_INFLUENCES,
+    SUM_TOLERANCE, Unorm8, Unorm16, Vec3Planes, Vec3PlanesMut, Vec4Planes, Vec4PlanesMut, Weight,
+    WeightSet, WeightSumPolicy, deinterleave_slots, normalize_weights,
+};
+pub use vertices::{
+    AosInput, AosOutput, SkinInfluences, Vec3Like, Vec4Like, VertexBufferOutput, VertexLayout,
+    skin_aos, skin_vertex_buffer,
 };

@@ -55,8 +55,8 @@ impl JointMatrix {
         Self { rows }
     }
 
-    /// Applies the matrix to a point, in the kernel's arithmetic order
-    /// (`((K_r0·x + K_r1·y) + K_r2·z) + t_r`, no fused multiply-add).
+    /// Applies the matrix to a point in the kernel's arithmetic order (step 3 of
+    /// [`crate::contract`]).
     #[inline]
     pub fn transform_point(&self, p: Vec3A) -> Vec3A {
         let r = &self.rows;

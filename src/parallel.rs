@@ -15,9 +15,9 @@
 
 use crate::bounds::Aabb;
 use crate::compact::{CompactInfluences, GROUP};
-use crate::dispatch::{Backend, SkinInput, SkinOptions, SkinOutput, job, run_one};
+use crate::dispatch::{Backend, SkinInput, SkinOptions, SkinOutput, Token, job, run_one};
 use crate::error::Error;
-use crate::kernel::Job;
+use crate::job::Job;
 use crate::palette::JointMatrix;
 use crate::streams::{Influences, JointIndex, Weight};
 
@@ -109,10 +109,10 @@ impl Backend {
         chunk: Option<usize>,
     ) -> Result<(), BatchError> {
         use rayon::prelude::*;
-        if !self.is_available() {
+        let Some(token) = self.token() else {
             let error = Error::BackendUnavailable { backend: self.name() };
             return Err(BatchError { call: 0, error });
-        }
+        };
         let chunk = chunk_size(chunk);
         let mut jobs = std::vec::Vec::with_capacity(calls.len());
         for (i, c) in calls.iter_mut().enumerate() {
@@ -121,7 +121,7 @@ impl Backend {
             jobs.push(j);
         }
         let boxes: std::vec::Vec<Option<Aabb>> =
-            jobs.into_par_iter().map(|j| par_run(self, j, chunk)).collect();
+            jobs.into_par_iter().map(|j| par_run(token, j, chunk)).collect();
         for (c, b) in calls.iter_mut().zip(boxes) {
             if let (Some(out), Some(b)) = (&mut c.output.bounds, b) {
                 **out = b.canonical();
@@ -138,15 +138,15 @@ fn chunk_size(chunk: Option<usize>) -> usize {
 
 /// Runs `job` in chunks of `chunk` vertices (a multiple of [`GROUP`]), halving it with
 /// `rayon::join` until a piece is one chunk; returns the merged box.
-fn par_run<J: JointIndex, W: Weight>(b: Backend, job: Job<'_, J, W>, chunk: usize) -> Option<Aabb> {
+fn par_run<J: JointIndex, W: Weight>(t: Token, job: Job<'_, J, W>, chunk: usize) -> Option<Aabb> {
     let chunks = job.len.div_ceil(chunk);
     if chunks < 2 {
-        return run_one(b, job);
+        return run_one(t, job);
     }
     // Cut on a chunk boundary near the middle: every piece starts on a multiple of
     // `chunk`, hence of `GROUP`.
     let (left, right) = job.split_at(chunks / 2 * chunk);
-    let (l, r) = rayon::join(|| par_run(b, left, chunk), || par_run(b, right, chunk));
+    let (l, r) = rayon::join(|| par_run(t, left, chunk), || par_run(t, right, chunk));
     match (l, r) {
         (Some(l), Some(r)) => Some(l.raw_merge(r)),
         _ => None,

@@ -115,6 +115,68 @@ pub fn validate_parents(parents: &[Option<u16>]) -> Result<(), Error> {
     Ok(())
 }
 
+/// What [`Skeleton`] and [`ArticulatedBody`] share: `new` (the parents validated, one
+/// `$field` per joint) and the hierarchy's accessors.
+macro_rules! hierarchy {
+    ($ty:ident, $field:ident: $t:ty, $stream:expr, $what:literal) => {
+        impl<'a> $ty<'a> {
+            #[doc = concat!("Validates and wraps a hierarchy and its ", $what, ", one per joint.")]
+            ///
+            /// # Errors
+            /// * any error of [`validate_parents`];
+            #[doc = concat!(
+                                "* [`Error::LengthMismatch`] (`stream: ", stringify!($stream),
+                                "`, `expected: parents.len()`) if the counts differ."
+                            )]
+            pub fn new(parents: &'a [Option<u16>], $field: &'a [$t]) -> Result<Self, Error> {
+                validate_parents(parents)?;
+                check_len($stream, parents.len(), $field.len())?;
+                Ok(Self { parents, $field })
+            }
+
+            /// The number of joints.
+            #[inline]
+            pub fn joint_count(&self) -> usize {
+                self.parents.len()
+            }
+
+            /// The parent of each joint (`None` for roots); every parent index is smaller
+            /// than its joint's.
+            #[inline]
+            pub fn parents(&self) -> &'a [Option<u16>] {
+                self.parents
+            }
+        }
+    };
+}
+
+/// The one forward pass of both hierarchies ([`Skeleton`] and [`ArticulatedBody`]), after
+/// the caller checked its own per-joint input: checks `world` and `palette`, then for
+/// each joint in index order `world[i] = base · local(i)` (`base` = `root` for a root,
+/// else `world[parent]`, already this frame's since parents come first) and
+/// `palette[i] = skin(i, world[i])`. Nothing is written on error.
+fn forward_pass(
+    parents: &[Option<u16>],
+    root: Affine3A,
+    world: &mut [Affine3A],
+    palette: &mut [JointMatrix],
+    local: impl Fn(usize) -> Affine3A,
+    skin: impl Fn(usize, Affine3A) -> Affine3A,
+) -> Result<(), Error> {
+    check_len(Stream::WorldTransforms, parents.len(), world.len())?;
+    check_len(Stream::Palette, parents.len(), palette.len())?;
+    for (i, &parent) in parents.iter().enumerate() {
+        let base = match parent {
+            None => root,
+            Some(p) => world[usize::from(p)],
+        };
+        let c = base * local(i);
+        world[i] = c;
+        palette[i] = JointMatrix::from(skin(i, c));
+    }
+    Ok(())
+}
+
 /// The inverse of a bind matrix, or `None` if it is singular: the 3×3 determinant is
 /// zero or not finite, or the inverse has a non-finite entry.
 #[inline]
@@ -165,33 +227,9 @@ pub struct Skeleton<'a> {
     inverse_binds: &'a [Affine3A],
 }
 
+hierarchy!(Skeleton, inverse_binds: Affine3A, Stream::InverseBinds, "inverse bind matrices `Bᵢ⁻¹`");
+
 impl<'a> Skeleton<'a> {
-    /// Validates and wraps a hierarchy and its inverse bind matrices `Bᵢ⁻¹`, one per
-    /// joint.
-    ///
-    /// # Errors
-    /// * any error of [`validate_parents`];
-    /// * [`Error::LengthMismatch`] (`stream: Stream::InverseBinds`, `expected:
-    ///   parents.len()`) if the counts differ.
-    pub fn new(parents: &'a [Option<u16>], inverse_binds: &'a [Affine3A]) -> Result<Self, Error> {
-        validate_parents(parents)?;
-        check_len(Stream::InverseBinds, parents.len(), inverse_binds.len())?;
-        Ok(Self { parents, inverse_binds })
-    }
-
-    /// The number of joints.
-    #[inline]
-    pub fn joint_count(&self) -> usize {
-        self.parents.len()
-    }
-
-    /// The parent of each joint (`None` for roots); every parent index is smaller than
-    /// its joint's.
-    #[inline]
-    pub fn parents(&self) -> &'a [Option<u16>] {
-        self.parents
-    }
-
     /// The inverse bind matrix `Bᵢ⁻¹` of each joint.
     #[inline]
     pub fn inverse_binds(&self) -> &'a [Affine3A] {
@@ -263,22 +301,15 @@ impl<'a> Skeleton<'a> {
         world: &mut [Affine3A],
         palette: &mut [JointMatrix],
     ) -> Result<(), Error> {
-        let n = self.joint_count();
-        check_len(Stream::LocalTransforms, n, locals.len())?;
-        check_len(Stream::WorldTransforms, n, world.len())?;
-        check_len(Stream::Palette, n, palette.len())?;
-        let joints = locals.iter().zip(self.parents).zip(self.inverse_binds);
-        for (i, ((local, &parent), inverse_bind)) in joints.enumerate() {
-            // Validated: a parent's index is smaller, so world[p] is this frame's C_p.
-            let base = match parent {
-                None => root,
-                Some(p) => world[usize::from(p)],
-            };
-            let c = base * local.to_affine();
-            world[i] = c;
-            palette[i] = JointMatrix::from(c * *inverse_bind);
-        }
-        Ok(())
+        check_len(Stream::LocalTransforms, self.joint_count(), locals.len())?;
+        forward_pass(
+            self.parents,
+            root,
+            world,
+            palette,
+            |i| locals[i].to_affine(),
+            |i, c| c * self.inverse_binds[i],
+        )
     }
 }
 
@@ -420,32 +451,9 @@ pub struct ArticulatedBody<'a> {
     pivots: &'a [Vec3A],
 }
 
+hierarchy!(ArticulatedBody, pivots: Vec3A, Stream::Pivots, "rest-configuration pivots `Pᵢ`");
+
 impl<'a> ArticulatedBody<'a> {
-    /// Validates and wraps a hierarchy and its rest-configuration pivots, one per joint.
-    ///
-    /// # Errors
-    /// * any error of [`validate_parents`];
-    /// * [`Error::LengthMismatch`] (`stream: Stream::Pivots`, `expected:
-    ///   parents.len()`) if the counts differ.
-    pub fn new(parents: &'a [Option<u16>], pivots: &'a [Vec3A]) -> Result<Self, Error> {
-        validate_parents(parents)?;
-        check_len(Stream::Pivots, parents.len(), pivots.len())?;
-        Ok(Self { parents, pivots })
-    }
-
-    /// The number of joints.
-    #[inline]
-    pub fn joint_count(&self) -> usize {
-        self.parents.len()
-    }
-
-    /// The parent of each joint (`None` for roots); every parent index is smaller than
-    /// its joint's.
-    #[inline]
-    pub fn parents(&self) -> &'a [Option<u16>] {
-        self.parents
-    }
-
     /// The pivot `Pᵢ` of each joint in the rest configuration.
     #[inline]
     pub fn pivots(&self) -> &'a [Vec3A] {
@@ -483,21 +491,9 @@ impl<'a> ArticulatedBody<'a> {
         world: &mut [Affine3A],
         palette: &mut [JointMatrix],
     ) -> Result<(), Error> {
-        let n = self.joint_count();
-        check_len(Stream::Rotations, n, rotations.len())?;
-        check_len(Stream::WorldTransforms, n, world.len())?;
-        check_len(Stream::Palette, n, palette.len())?;
-        let joints = rotations.iter().zip(self.parents).zip(self.pivots);
-        for (i, ((&omega, &parent), &pivot)) in joints.enumerate() {
-            let base = match parent {
-                None => root,
-                Some(p) => world[usize::from(p)],
-            };
-            let a = base * rotation_about_point(omega, pivot);
-            world[i] = a;
-            palette[i] = JointMatrix::from(a);
-        }
-        Ok(())
+        check_len(Stream::Rotations, self.joint_count(), rotations.len())?;
+        let local = |i: usize| rotation_about_point(rotations[i], self.pivots[i]);
+        forward_pass(self.parents, root, world, palette, local, |_, a| a)
     }
 
     /// The inverse bind matrices of the equivalent bind-matrix skeleton, whose bind

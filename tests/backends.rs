@@ -388,7 +388,7 @@ impl<J: TestJoint, W: TestWeight> Inputs<J, W> {
             if c.tangents {
                 output = output.with_tangents(Vec4PlanesMut::new(o6, o7, o8, o9).unwrap());
             }
-            let opts = SkinOptions { renormalize: c.renormalize };
+            let opts = SkinOptions::default().with_renormalize(c.renormalize);
             if cuts.is_empty() {
                 let mut b = Aabb::EMPTY;
                 if c.bounds {

@@ -153,7 +153,7 @@ fn skin_with(
         if c.tangents {
             output = output.with_tangents(Vec4PlanesMut::new(tx, ty, tz, tw).unwrap());
         }
-        f(&input, &mut output, SkinOptions { renormalize: c.renormalize }).unwrap();
+        f(&input, &mut output, SkinOptions::default().with_renormalize(c.renormalize)).unwrap();
     }
     out.into_iter()
         .enumerate()

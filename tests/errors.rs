@@ -158,7 +158,7 @@ type Spec = (usize, Option<usize>, Option<usize>);
 fn calls() -> Vec<(String, Option<Backend>, SkinOptions)> {
     let mut v = Vec::new();
     for renormalize in [false, true] {
-        let o = SkinOptions { renormalize };
+        let o = SkinOptions::default().with_renormalize(renormalize);
         for b in Backend::available() {
             v.push((format!("{b} (renormalize {renormalize})"), Some(b), o));
         }
@@ -319,6 +319,14 @@ fn input_normals_length_mismatch() {
             full(N),
             length(Stream::Normals, N, found),
         );
+        // Checked even when only positions are skinned.
+        assert_rejected(
+            &m.palette,
+            &m.influences(),
+            &input,
+            (N, None, None),
+            length(Stream::Normals, N, found),
+        );
     }
 }
 
@@ -332,6 +340,14 @@ fn input_tangents_length_mismatch() {
             &m.influences(),
             &input,
             full(N),
+            length(Stream::Tangents, N, found),
+        );
+        // Checked even when only positions are skinned.
+        assert_rejected(
+            &m.palette,
+            &m.influences(),
+            &input,
+            (N, None, None),
             length(Stream::Tangents, N, found),
         );
     }
@@ -412,15 +428,26 @@ fn planes_of_one_stream_differ_in_length() {
 }
 
 #[test]
-fn unrequested_input_streams_are_not_checked() {
-    // Normals and tangents are read only when their output is given: wrong lengths of
-    // unused inputs are not an error.
+fn unrequested_input_streams_are_checked_too() {
+    // Normals and tangents are read only when their output is given, but a given input
+    // of the wrong length is an error either way (a bug in the caller's data), normals
+    // first.
     let m = Mesh::new(N);
-    assert_skins(
+    let input = Inputs::new(N, Some(1), Some(N + 4));
+    assert_rejected(
         &m.palette,
         &m.influences(),
-        &Inputs::new(N, Some(1), Some(N + 4)),
+        &input,
         (N, None, None),
+        length(Stream::Normals, N, 1),
+    );
+    let input = Inputs::new(N, None, Some(N + 4));
+    assert_rejected(
+        &m.palette,
+        &m.influences(),
+        &input,
+        (N, None, None),
+        length(Stream::Tangents, N, N + 4),
     );
 }
 
@@ -509,13 +536,26 @@ fn influence_count_zero_or_nine() {
     }
     assert_eq!(normalize_weights(&mut p9), Err(Error::InfluenceCount { found: 9 }));
     assert_eq!(store, [[1.0]; 9]);
-    assert_eq!(normalize_weights::<f32>(&mut []), Err(Error::InfluenceCount { found: 0 }));
+    let mut none: [&mut [f32]; 0] = [];
+    assert_eq!(normalize_weights(&mut none), Err(Error::InfluenceCount { found: 0 }));
     assert_eq!(
-        InfluenceBuffer::<u8, f32>::from_planes(vec![], vec![], 9, 0, 1, WeightSumPolicy::DEFAULT),
+        InfluenceBuffer::<u8, f32>::from_planes(
+            vec![],
+            vec![],
+            PlaneLayout { slots: 9, vertices: 0 },
+            1,
+            WeightSumPolicy::DEFAULT
+        ),
         Err(Error::InfluenceCount { found: 9 })
     );
     assert_eq!(
-        InfluenceBuffer::<u8, f32>::from_planes(vec![], vec![], 0, 0, 1, WeightSumPolicy::DEFAULT),
+        InfluenceBuffer::<u8, f32>::from_planes(
+            vec![],
+            vec![],
+            PlaneLayout { slots: 0, vertices: 0 },
+            1,
+            WeightSumPolicy::DEFAULT
+        ),
         Err(Error::InfluenceCount { found: 0 })
     );
     let ji: [[u8; 9]; 1] = [[0; 9]];
@@ -581,8 +621,7 @@ fn vertex_count_times_slots_overflows() {
             InfluenceBuffer::<u16, f32>::from_planes(
                 vec![],
                 vec![],
-                slots,
-                len,
+                PlaneLayout { slots, vertices: len },
                 1,
                 WeightSumPolicy::DEFAULT
             ),
@@ -593,8 +632,7 @@ fn vertex_count_times_slots_overflows() {
         InfluenceBuffer::<u8, Unorm8>::from_planes(
             vec![],
             vec![],
-            1,
-            usize::MAX,
+            PlaneLayout { slots: 1, vertices: usize::MAX },
             1,
             WeightSumPolicy::DEFAULT
         ),
@@ -1068,7 +1106,7 @@ fn backend_unavailable() {
         return;
     }
     for b in missing {
-        for o in [SkinOptions::default(), SkinOptions { renormalize: true }] {
+        for o in [SkinOptions::default(), SkinOptions::default().with_renormalize(true)] {
             let mut outs = Outputs::all(N);
             let r = b.skin(&m.palette, &infl, &input.view(), &mut outs.view(), o);
             assert_eq!(r, Err(Error::BackendUnavailable { backend: b.name() }), "{b}");

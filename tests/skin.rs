@@ -94,7 +94,7 @@ impl Mesh {
                 &self.influences(),
                 &input,
                 &mut output,
-                SkinOptions { renormalize },
+                SkinOptions::default().with_renormalize(renormalize),
             )
             .unwrap();
         (p, nn, t)
@@ -227,7 +227,7 @@ fn zero_normals_stay_zero_when_renormalized() {
             &infl,
             &input,
             &mut output,
-            SkinOptions { renormalize: true },
+            SkinOptions::default().with_renormalize(true),
         )
         .unwrap();
         assert!(on.x().iter().chain(on.y()).chain(on.z()).all(|&v| v == 0.0), "{b}");

@@ -557,8 +557,14 @@ fn check_from_interleaved<const N: usize>() {
     // The same data through from_planes.
     let jflat: Vec<u16> = jp.concat();
     let wflat: Vec<f32> = wp.concat();
-    let c =
-        InfluenceBuffer::from_planes(jflat, wflat, N, n, 8 * n, WeightSumPolicy::DEFAULT).unwrap();
+    let c = InfluenceBuffer::from_planes(
+        jflat,
+        wflat,
+        PlaneLayout { slots: N, vertices: n },
+        8 * n,
+        WeightSumPolicy::DEFAULT,
+    )
+    .unwrap();
     assert_eq!(c, b);
 }
 
@@ -605,25 +611,54 @@ fn from_interleaved_errors() {
 fn from_planes_length_errors() {
     let p = WeightSumPolicy::Unchecked;
     assert_eq!(
-        InfluenceBuffer::<u8, f32>::from_planes(vec![0; 5], vec![1.0; 6], 2, 3, 1, p),
+        InfluenceBuffer::<u8, f32>::from_planes(
+            vec![0; 5],
+            vec![1.0; 6],
+            PlaneLayout { slots: 2, vertices: 3 },
+            1,
+            p
+        ),
         Err(Error::LengthMismatch { stream: Stream::Joints { slot: 0 }, expected: 6, found: 5 })
     );
     assert_eq!(
-        InfluenceBuffer::<u8, f32>::from_planes(vec![0; 6], vec![1.0; 7], 2, 3, 1, p),
+        InfluenceBuffer::<u8, f32>::from_planes(
+            vec![0; 6],
+            vec![1.0; 7],
+            PlaneLayout { slots: 2, vertices: 3 },
+            1,
+            p
+        ),
         Err(Error::LengthMismatch { stream: Stream::Weights { slot: 0 }, expected: 6, found: 7 })
     );
     assert_eq!(
-        InfluenceBuffer::<u8, f32>::from_planes(vec![], vec![], 0, 3, 1, p),
+        InfluenceBuffer::<u8, f32>::from_planes(
+            vec![],
+            vec![],
+            PlaneLayout { slots: 0, vertices: 3 },
+            1,
+            p
+        ),
         Err(Error::InfluenceCount { found: 0 })
     );
     assert_eq!(
-        InfluenceBuffer::<u8, f32>::from_planes(vec![0; 27], vec![0.0; 27], 9, 3, 1, p),
+        InfluenceBuffer::<u8, f32>::from_planes(
+            vec![0; 27],
+            vec![0.0; 27],
+            PlaneLayout { slots: 9, vertices: 3 },
+            1,
+            p
+        ),
         Err(Error::InfluenceCount { found: 9 })
     );
     // No vertices: any slot count, empty planes, no maximum joint.
-    let e =
-        InfluenceBuffer::<u8, f32>::from_planes(vec![], vec![], 8, 0, 0, WeightSumPolicy::DEFAULT)
-            .unwrap();
+    let e = InfluenceBuffer::<u8, f32>::from_planes(
+        vec![],
+        vec![],
+        PlaneLayout { slots: 8, vertices: 0 },
+        0,
+        WeightSumPolicy::DEFAULT,
+    )
+    .unwrap();
     assert!(e.is_empty());
     assert_eq!((e.view().len(), e.view().slots(), e.view().max_joint()), (0, 8, None));
 }
@@ -768,8 +803,7 @@ fn u8_vertex_summing_to_254_is_rejected_then_normalized() {
         InfluenceBuffer::from_planes(
             b.joints().to_vec(),
             b.weights().to_vec(),
-            2,
-            2,
+            PlaneLayout { slots: 2, vertices: 2 },
             2,
             WeightSumPolicy::DEFAULT
         ),
@@ -781,8 +815,7 @@ fn u8_vertex_summing_to_254_is_rejected_then_normalized() {
         InfluenceBuffer::from_planes(
             b.joints().to_vec(),
             b.weights().to_vec(),
-            2,
-            2,
+            PlaneLayout { slots: 2, vertices: 2 },
             2,
             WeightSumPolicy::DEFAULT
         )
@@ -829,9 +862,14 @@ fn f32_normalization_examples() {
 
 #[test]
 fn influence_buffer_normalize_on_empty_and_f32() {
-    let mut e =
-        InfluenceBuffer::<u8, f32>::from_planes(vec![], vec![], 4, 0, 0, WeightSumPolicy::DEFAULT)
-            .unwrap();
+    let mut e = InfluenceBuffer::<u8, f32>::from_planes(
+        vec![],
+        vec![],
+        PlaneLayout { slots: 4, vertices: 0 },
+        0,
+        WeightSumPolicy::DEFAULT,
+    )
+    .unwrap();
     e.normalize();
     assert!(e.weights().is_empty());
     let mut b = InfluenceBuffer::from_interleaved(
@@ -940,7 +978,8 @@ proptest! {
         let n = after.len();
         let w: Vec<Unorm8> = (0..slots).flat_map(|k| after.iter().map(move |v| Unorm8(v[k] as u8))).collect();
         let j = vec![0u8; slots * n];
-        prop_assert!(InfluenceBuffer::from_planes(j, w, slots, n, 1, WeightSumPolicy::DEFAULT).is_ok());
+        let layout = PlaneLayout { slots, vertices: n };
+        prop_assert!(InfluenceBuffer::from_planes(j, w, layout, 1, WeightSumPolicy::DEFAULT).is_ok());
     }
 
     #[test]
@@ -956,7 +995,7 @@ proptest! {
         let n = verts.len();
         let j = vec![0u16; slots * n];
         let w: Vec<Unorm8> = (0..slots).flat_map(|k| verts.iter().map(move |v| Unorm8(v[k] as u8))).collect();
-        let mut b = InfluenceBuffer::from_planes(j, w, slots, n, 1, WeightSumPolicy::Unchecked).unwrap();
+        let mut b = InfluenceBuffer::from_planes(j, w, PlaneLayout { slots, vertices: n }, 1, WeightSumPolicy::Unchecked).unwrap();
         b.normalize();
         let want = normalize_q(slots, &verts, |q| Unorm8(q as u8), |w| u32::from(w.0));
         for (v, wv) in want.iter().enumerate() {
@@ -1005,7 +1044,8 @@ proptest! {
             }
         }
         let j = vec![0u8; slots * n];
-        prop_assert!(InfluenceBuffer::from_planes(j, flat, slots, n, 1, WeightSumPolicy::DEFAULT).is_ok());
+        let layout = PlaneLayout { slots, vertices: n };
+        prop_assert!(InfluenceBuffer::from_planes(j, flat, layout, 1, WeightSumPolicy::DEFAULT).is_ok());
     }
 
     #[test]
@@ -1023,7 +1063,7 @@ proptest! {
         let want = joints.iter().flatten().map(|&j| u32::from(j)).max();
         prop_assert_eq!(infl.max_joint(), want);
         prop_assert_eq!(infl.max_joint().is_none(), n == 0);
-        let b = InfluenceBuffer::from_planes(joints.concat(), weights.concat(), slots, n, 65536, WeightSumPolicy::DEFAULT).unwrap();
+        let b = InfluenceBuffer::from_planes(joints.concat(), weights.concat(), PlaneLayout { slots, vertices: n }, 65536, WeightSumPolicy::DEFAULT).unwrap();
         prop_assert_eq!(b.view().max_joint(), want);
     }
 }
@@ -1060,8 +1100,14 @@ fn influence_buffer_view_matches_a_fresh_validation() {
     let joints: Vec<u8> = vec![3, 0, 7, 1, 2, 5];
     let weights =
         vec![Unorm16(40_000), Unorm16(9), Unorm16(0), Unorm16(20_000), Unorm16(1), Unorm16(0)];
-    let mut buf =
-        InfluenceBuffer::from_planes(joints, weights, 2, 3, 8, WeightSumPolicy::Unchecked).unwrap();
+    let mut buf = InfluenceBuffer::from_planes(
+        joints,
+        weights,
+        PlaneLayout { slots: 2, vertices: 3 },
+        8,
+        WeightSumPolicy::Unchecked,
+    )
+    .unwrap();
     for round in 0..2 {
         let view = buf.view();
         let jp: Vec<&[u8]> = buf.joints().chunks(3).collect();

@@ -15,9 +15,9 @@
 
 use glam::{Affine3A, Mat4, Quat, Vec3, Vec4};
 use skinning::{
-    Backend, CompactBuffer, InfluenceBuffer, JointIndex, JointMatrix, SkinInput, SkinOptions,
-    SkinOutput, Unorm16, Vec3Buffer, Vec3Planes, Vec3PlanesMut, Vec4Buffer, Vec4Planes,
-    Vec4PlanesMut, VertexOrder, Weight, WeightSumPolicy,
+    Backend, CompactBuffer, InfluenceBuffer, JointIndex, JointMatrix, PlaneLayout, SkinInput,
+    SkinOptions, SkinOutput, Unorm16, Vec3Buffer, Vec3Planes, Vec3PlanesMut, Vec4Buffer,
+    Vec4Planes, Vec4PlanesMut, VertexOrder, Weight, WeightSumPolicy,
 };
 
 /// xorshift64: small, fixed-seed, the same sequence everywhere.
@@ -217,9 +217,14 @@ fn assemble<J: JointIndex, W: Weight>(
         joints.push(joint(j));
         weights.push(weight(w));
     }
-    let influences =
-        InfluenceBuffer::from_planes(joints, weights, slots, n, bones, WeightSumPolicy::DEFAULT)
-            .expect("generated influences are valid");
+    let influences = InfluenceBuffer::from_planes(
+        joints,
+        weights,
+        PlaneLayout { slots, vertices: n },
+        bones,
+        WeightSumPolicy::DEFAULT,
+    )
+    .expect("generated influences are valid");
     // The glam loop sees exactly the weights the kernel sees.
     let view = influences.view();
     let jw = (0..n)

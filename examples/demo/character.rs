@@ -18,7 +18,8 @@ use std::f32::consts::{FRAC_PI_2, TAU};
 
 use glam::{Vec3, Vec3A};
 use skinning::{
-    Error, InfluenceBuffer, Vec3Buffer, WeightSumPolicy, deinterleave_slots, normalize_weights,
+    Error, InfluenceBuffer, PlaneLayout, Vec3Buffer, WeightSumPolicy, deinterleave_slots,
+    normalize_weights,
 };
 
 /// Influence slots per vertex.
@@ -124,8 +125,7 @@ pub fn build() -> Result<Character, Error> {
     let influences = InfluenceBuffer::from_planes(
         joints,
         weights,
-        SLOTS,
-        n,
+        PlaneLayout { slots: SLOTS, vertices: n },
         joint_count,
         WeightSumPolicy::DEFAULT,
     )?;

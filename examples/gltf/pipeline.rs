@@ -22,10 +22,10 @@ use gltf::animation::util::ReadOutputs;
 use gltf::mesh::Semantic;
 use skinning::gltf::{GltfSkeleton, cast_elements, copy_strided, inverse_binds_from_column_major};
 use skinning::skeleton::Trs;
-use skinning::streams::GltfSet;
 use skinning::{
-    Aabb, CompactBuffer, InfluenceBuffer, JointIndex, JointMatrix, SkinInput, SkinOptions,
-    SkinOutput, Unorm8, Unorm16, Vec3Buffer, Vec4Buffer, VertexOrder, Weight, WeightSumPolicy,
+    Aabb, AnyInfluenceBuffer, AosInput, AosOutput, CompactBuffer, Influences, InfluencesVisitor,
+    JointIndex, JointMatrix, JointSet, SkinInfluences, SkinOptions, Unorm8, Unorm16, VertexOrder,
+    Weight, WeightSet, WeightSumPolicy,
 };
 
 /// How a channel interpolates (glTF `sampler.interpolation`).
@@ -246,20 +246,18 @@ enum Weights<'a> {
     U16(Cow<'a, [[Unorm16; 4]]>),
 }
 
-/// The sets' slices if every set is the variant `pick` accepts, else `None`.
-fn all<'s, S, T: 's>(
-    sets: &'s [S],
-    pick: impl Fn(&'s S) -> Option<&'s Cow<'s, [T]>>,
-) -> Option<Vec<&'s [T]>>
-where
-    [T]: ToOwned,
-{
-    sets.iter().map(|s| pick(s).map(|c| &c[..])).collect()
-}
-
-/// Widens `[T; 4]` elements (exactly: u8 → u16, unorm → f32).
-fn widen<T: Copy, U>(c: &[[T; 4]], f: impl Fn(T) -> U) -> Vec<[U; 4]> {
-    c.iter().map(|v| v.map(&f)).collect()
+/// One influence set as the crate takes it: the types the file chose.
+fn set<'s>(j: &'s Joints<'_>, w: &'s Weights<'_>) -> (JointSet<'s>, WeightSet<'s>) {
+    let j = match j {
+        Joints::U8(c) => JointSet::U8(c),
+        Joints::U16(c) => JointSet::U16(c),
+    };
+    let w = match w {
+        Weights::F32(c) => WeightSet::F32(c),
+        Weights::U8(c) => WeightSet::Unorm8(c),
+        Weights::U16(c) => WeightSet::Unorm16(c),
+    };
+    (j, w)
 }
 
 impl Model {
@@ -600,8 +598,15 @@ impl Model {
         if attr(Semantic::Weights(sets as u32)).is_some() {
             return Err(format!("WEIGHTS_{sets} without JOINTS_{sets}"));
         }
+        // Weights normalised as the reference does (each vertex divided by its sum,
+        // all-zero → (1, 0, …)).
+        let sets: Vec<_> = joints.iter().zip(&weights).map(|(j, w)| set(j, w)).collect();
+        let policy = WeightSumPolicy::Unchecked;
+        let mut infl = AnyInfluenceBuffer::from_gltf(&sets, palette.len(), policy)
+            .map_err(|e| e.to_string())?;
+        infl.normalize();
         let job = Job { palette, pos: &pos, nrm: nrm.as_deref(), tan: tan.as_deref(), mode };
-        let mut s = job.run_joints(&joints, &weights)?;
+        let mut s = infl.view().visit(job)?;
         s.triangles = self.triangles(prim, pos.len());
         Ok(s)
     }
@@ -657,75 +662,17 @@ struct Job<'a> {
     mode: Mode,
 }
 
-impl Job<'_> {
-    /// Joint sets of one type go in as they are; mixed `u8`/`u16` sets are widened to
-    /// `u16`.
-    fn run_joints(
-        &self,
-        joints: &[Joints<'_>],
-        weights: &[Weights<'_>],
-    ) -> Result<Skinned, String> {
-        if let Some(u8s) = all(joints, |j| if let Joints::U8(c) = j { Some(c) } else { None }) {
-            return self.run_weights(&u8s, weights);
-        }
-        let wide: Vec<Cow<'_, [[u16; 4]]>> = joints
-            .iter()
-            .map(|j| match j {
-                Joints::U8(c) => Cow::Owned(widen(c, u16::from)),
-                Joints::U16(c) => Cow::Borrowed(&c[..]),
-            })
-            .collect();
-        self.run_weights(&wide.iter().map(|c| &c[..]).collect::<Vec<_>>(), weights)
-    }
+impl InfluencesVisitor for Job<'_> {
+    type Output = Result<Skinned, String>;
 
-    /// Weight sets of one type go in as they are; mixed types are converted to `f32`.
-    fn run_weights<J: JointIndex + Named>(
-        &self,
-        joints: &[&[[J; 4]]],
-        weights: &[Weights<'_>],
-    ) -> Result<Skinned, String> {
-        if let Some(u8s) = all(weights, |w| if let Weights::U8(c) = w { Some(c) } else { None }) {
-            return self.run(joints, &u8s);
-        }
-        if let Some(u16s) = all(weights, |w| if let Weights::U16(c) = w { Some(c) } else { None }) {
-            return self.run(joints, &u16s);
-        }
-        let f32s: Vec<Cow<'_, [[f32; 4]]>> = weights
-            .iter()
-            .map(|w| match w {
-                Weights::F32(c) => Cow::Borrowed(&c[..]),
-                Weights::U8(c) => Cow::Owned(widen(c, Weight::to_f32)),
-                Weights::U16(c) => Cow::Owned(widen(c, Weight::to_f32)),
-            })
-            .collect();
-        self.run(joints, &f32s.iter().map(|c| &c[..]).collect::<Vec<_>>())
-    }
-
-    /// Skins with weights normalised as the reference does (each vertex divided by its
-    /// sum, all-zero → `(1, 0, …)`) and the default backend.
-    fn run<J: JointIndex + Named, W: Weight + Named>(
-        &self,
-        joints: &[&[[J; 4]]],
-        weights: &[&[[W; 4]]],
-    ) -> Result<Skinned, String> {
+    /// Skins with the default backend, on the path `mode` chooses.
+    fn visit<J: JointIndex, W: Weight>(self, infl: &Influences<'_, J, W>) -> Self::Output {
         let e = |e: skinning::Error| e.to_string();
-        let sets: Vec<GltfSet<'_, J, W>> =
-            joints.iter().copied().zip(weights.iter().copied()).collect();
-        let mut infl =
-            InfluenceBuffer::from_gltf(&sets, self.palette.len(), WeightSumPolicy::Unchecked)
-                .map_err(e)?;
-        infl.normalize();
-        let compact = CompactBuffer::new(&infl.view());
-        let options = SkinOptions::default();
+        let compact = CompactBuffer::new(infl);
+        let streams = AosInput { positions: self.pos, normals: self.nrm, tangents: self.tan };
         let (positions, normals, tangents, bounds) = match self.mode {
-            Mode::Plain => skin_streams(self.pos, self.nrm, self.tan, |i, o| {
-                skinning::skin(self.palette, &infl.view(), i, o, options)
-            })
-            .map_err(e)?,
-            Mode::Compact => skin_streams(self.pos, self.nrm, self.tan, |i, o| {
-                skinning::skin_compact(self.palette, &compact.view(), i, o, options)
-            })
-            .map_err(e)?,
+            Mode::Plain => skin_streams(self.palette, infl, streams).map_err(e)?,
+            Mode::Compact => skin_streams(self.palette, &compact.view(), streams).map_err(e)?,
             // What an importer stores: the vertices sorted by count. The inputs are put
             // in that order, the outputs back in the accessor's.
             Mode::Reorder => {
@@ -734,10 +681,13 @@ impl Job<'_> {
                 let pos = order.apply(self.pos).map_err(e)?;
                 let nrm = self.nrm.map(|n| order.apply(n)).transpose().map_err(e)?;
                 let tan = self.tan.map(|t| order.apply(t)).transpose().map_err(e)?;
-                let (p, n, t, b) = skin_streams(&pos, nrm.as_deref(), tan.as_deref(), |i, o| {
-                    skinning::skin_compact(self.palette, &sorted.view(), i, o, options)
-                })
-                .map_err(e)?;
+                let streams = AosInput {
+                    positions: &pos[..],
+                    normals: nrm.as_deref(),
+                    tangents: tan.as_deref(),
+                };
+                let (p, n, t, b) =
+                    skin_streams(self.palette, &sorted.view(), streams).map_err(e)?;
                 (
                     restore(&order, &p).map_err(e)?,
                     n.map(|n| restore(&order, &n)).transpose().map_err(e)?,
@@ -769,36 +719,26 @@ impl Job<'_> {
 /// Skinned streams of a primitive, interleaved as glTF stores them, and their box.
 type Streams = (Vec<[f32; 3]>, Option<Vec<[f32; 3]>>, Option<Vec<[f32; 4]>>, Aabb);
 
-/// Deinterleaves the bind-pose streams, skins them with `skin` (the call of the chosen
-/// path) and interleaves the outputs.
+/// Skins the bind-pose streams as glTF stores them (interleaved) straight into
+/// interleaved outputs, and returns their box.
 fn skin_streams(
-    pos: &[[f32; 3]],
-    nrm: Option<&[[f32; 3]]>,
-    tan: Option<&[[f32; 4]]>,
-    skin: impl FnOnce(&SkinInput<'_>, &mut SkinOutput<'_>) -> Result<(), skinning::Error>,
+    palette: &[JointMatrix],
+    infl: &impl SkinInfluences,
+    input: AosInput<'_, [f32; 3], [f32; 4]>,
 ) -> Result<Streams, skinning::Error> {
-    let pos = Vec3Buffer::from_interleaved(pos);
-    let mut out = Vec3Buffer::zeroed(pos.len());
-    let nrm = nrm.map(Vec3Buffer::from_interleaved);
-    let mut out_n = nrm.as_ref().map(|n| Vec3Buffer::zeroed(n.len()));
-    let tan = tan.map(Vec4Buffer::from_interleaved);
-    let mut out_t = tan.as_ref().map(|t| Vec4Buffer::zeroed(t.len()));
+    let n = input.positions.len();
+    let (nrm, tan) = (input.normals, input.tangents);
+    let (mut p, mut nr, mut t) =
+        (vec![[0.0; 3]; n], nrm.map(|_| vec![[0.0; 3]; n]), tan.map(|_| vec![[0.0; 4]; n]));
     let mut bounds = Aabb::EMPTY;
-    {
-        let mut input = SkinInput::new(pos.planes());
-        let mut output = SkinOutput::new(out.planes_mut()).with_bounds(&mut bounds);
-        if let (Some(n), Some(o)) = (&nrm, &mut out_n) {
-            input = input.with_normals(n.planes());
-            output = output.with_normals(o.planes_mut());
-        }
-        if let (Some(t), Some(o)) = (&tan, &mut out_t) {
-            input = input.with_tangents(t.planes());
-            output = output.with_tangents(o.planes_mut());
-        }
-        skin(&input, &mut output)?;
-    }
-    let (n, t) = (out_n.map(|b| b.to_interleaved()), out_t.map(|b| b.to_interleaved()));
-    Ok((out.to_interleaved(), n, t, bounds))
+    let mut output = AosOutput {
+        positions: &mut p,
+        normals: nr.as_deref_mut(),
+        tangents: t.as_deref_mut(),
+        bounds: Some(&mut bounds),
+    };
+    skinning::skin_aos(palette, infl, &input, &mut output, SkinOptions::default())?;
+    Ok((p, nr, t, bounds))
 }
 
 /// Per-vertex values of a reordered primitive back in the original vertex order.
@@ -807,12 +747,3 @@ fn restore<T: Copy>(order: &VertexOrder, v: &[T]) -> Result<Vec<T>, skinning::Er
     order.restore_into(v, &mut d)?;
     Ok(d)
 }
-
-/// The glTF component type names the example prints.
-trait Named {
-    const NAME: &'static str;
-}
-macro_rules! named {
-    ($($t:ty => $n:literal),*) => { $(impl Named for $t { const NAME: &'static str = $n; })* };
-}
-named!(u8 => "u8", u16 => "u16", f32 => "f32", Unorm8 => "u8n", Unorm16 => "u16n");

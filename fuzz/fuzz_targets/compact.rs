@@ -99,7 +99,7 @@ fn skin_with(
         if tangents {
             output = output.with_tangents(Vec4PlanesMut::new(tx, ty, tz, tw).unwrap());
         }
-        f(&input, &mut output, SkinOptions { renormalize: flags & 4 != 0 }).unwrap();
+        f(&input, &mut output, SkinOptions::default().with_renormalize(flags & 4 != 0)).unwrap();
     }
     out.into_iter().map(|p| p.into_vec()).collect()
 }

@@ -401,7 +401,13 @@ fn run<J: FuzzJoint, W: FuzzWeight>(inp: &Input<J, W>, width: usize) {
     let wv: Vec<W> =
         (0..p.len(6, width * n)).map(|i| wplanes.get(i).copied().unwrap_or_default()).collect();
     let (jlen, wlen) = (jv.len(), wv.len());
-    let from_planes = InfluenceBuffer::from_planes(jv, wv, width, n, inp.joint_count, inp.policy);
+    let from_planes = InfluenceBuffer::from_planes(
+        jv,
+        wv,
+        PlaneLayout { slots: width, vertices: n },
+        inp.joint_count,
+        inp.policy,
+    );
     let expected = if width == 0 || width > MAX_INFLUENCES {
         Some(Error::InfluenceCount { found: width })
     } else if jlen != width * n {

@@ -218,7 +218,7 @@ fn run<J: FuzzJoint, W: FuzzWeight>(b: &mut Bytes<'_>) {
         out_normals: nrm_out.then_some(out_lens[3]),
         out_tangents: tan_out.then_some(out_lens[6]),
     });
-    let opts = SkinOptions { renormalize: has(FLAG_RENORMALIZE) };
+    let opts = SkinOptions::default().with_renormalize(has(FLAG_RENORMALIZE));
     let expected = reasons.is_empty().then(|| {
         let vertices = Vertices {
             positions: [p(0), p(1), p(2)],
@@ -335,13 +335,12 @@ fn run<J: FuzzJoint, W: FuzzWeight>(b: &mut Bytes<'_>) {
 /// greatest value that is not NaN (`±∞` when none), zeros as `+0.0`; as bits.
 fn expected_box(out: &[Box<[f32]>]) -> [u32; 6] {
     let axis = |p: &[f32], least: bool| {
-        let v = p
-            .iter()
-            .copied()
-            .filter(|v| !v.is_nan())
-            .fold(if least { f32::INFINITY } else { f32::NEG_INFINITY }, |m, v| {
+        let v = p.iter().copied().filter(|v| !v.is_nan()).fold(
+            if least { f32::INFINITY } else { f32::NEG_INFINITY },
+            |m, v| {
                 if (least && v < m) || (!least && v > m) { v } else { m }
-            });
+            },
+        );
         if v == 0.0 { 0 } else { v.to_bits() }
     };
     core::array::from_fn(|i| axis(&out[i % 3], i < 3))

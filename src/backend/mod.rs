@@ -1,7 +1,9 @@
 //! The backends: one [`crate::lanes::Simd`] implementation per instruction set, each
 //! exposing the same shape — a zero-sized token type with `new() -> Option<Self>`
 //! (`None` when the CPU or target lacks the instruction set) and
-//! `skin(self, job)` — so [`crate::dispatch`] treats them alike.
+//! `skin(self, job)` — so [`crate::dispatch`] treats them alike. The shape and the
+//! [`Entry`] instances are written once, by [`token_entry!`]; [`select`] picks the
+//! instance for a job.
 //!
 //! This is the only place in the crate where `unsafe` appears; every block says why it
 //! holds. Each backend's `#[target_feature]` entry point is the one function the kernel
@@ -20,3 +22,202 @@ pub(crate) mod simd128;
 
 #[cfg(feature = "nightly")]
 pub(crate) mod portable;
+
+use crate::compact::GROUP;
+use crate::job::Job;
+use crate::kernel::{COMPACT_SLOTS, group_count};
+use crate::streams::{JointIndex, Weight};
+
+/// A backend's monomorphised entry point: `call::<…, K, N, T>` runs the kernel for K
+/// slots with normals (N) and tangents (T) fixed at compile time. Renormalisation is one
+/// predicted branch per block, not a type parameter: it halves the instances compiled.
+pub(crate) trait Entry: Copy {
+    fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
+        self,
+        job: &mut Job<'_, J, W>,
+    );
+
+    /// A compacted job of at most [`COMPACT_SLOTS`] slots ([`run_compact`](crate::kernel::run_compact)).
+    fn call_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
+        self,
+        job: &mut Job<'_, J, W>,
+    );
+}
+
+/// Runs a job: a plain one through the instance for its slot count and streams (one
+/// branch per call, none per block or vertex), a compacted one (`job.counts`) group by
+/// group.
+///
+/// Compacted jobs are cut into groups of [`GROUP`] vertices from the first; a group is
+/// blended with the largest count among its vertices. With at most [`COMPACT_SLOTS`]
+/// slots one pass of [`run_compact`](crate::kernel::run_compact) switches count per group; with more, each stretch
+/// of consecutive groups with the same count runs as one plain job with that many
+/// slots. Either way every group starts on a multiple of [`GROUP`], a multiple of every
+/// backend's block, so the slots each vertex blends are the same on every backend: the
+/// bits are too.
+pub(crate) fn select<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W>) {
+    // Up to `COMPACT_SLOTS`, `select_plain` reaches `run_compact`, which reads the counts.
+    let counts = match job.counts {
+        Some(c) if job.slots > COMPACT_SLOTS => c,
+        _ => return select_plain(e, job),
+    };
+    job.counts = None;
+    let (n, slots) = (job.len, job.slots);
+    let count = |at: usize| group_count(counts, at, n, slots);
+    let mut at = 0;
+    let mut k = if n > 0 { count(0) } else { 0 };
+    while at < n {
+        let mut end = (at + GROUP).min(n);
+        let mut next = k;
+        while end < n {
+            next = count(end);
+            if next != k {
+                break;
+            }
+            end = (end + GROUP).min(n);
+        }
+        let mut run = job.range(at, end);
+        run.slots = k;
+        select_plain(e, &mut run);
+        let b = run.bounds;
+        job.merge_bounds(b);
+        (at, k) = (end, next);
+    }
+}
+
+/// Picks the monomorphised instance for a plain job's slot count and streams.
+fn select_plain<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W>) {
+    if job.nrm.is_none() && job.tan.is_some() {
+        return tangents_as_normals(job, |job| select_plain(e, job));
+    }
+    // `streams!(call, K)` or `streams!(call_compact)`: the instance for the job's streams
+    // (positions; with normals; with normals and tangents).
+    macro_rules! streams {
+        ($f:ident $(, $k:literal)?) => {
+            match (job.nrm.is_some(), job.tan.is_some()) {
+                // Tangents without normals were made normals above.
+                (false, _) => e.$f::<J, W, $($k,)? false, false>(job),
+                (true, false) => e.$f::<J, W, $($k,)? true, false>(job),
+                (true, true) => e.$f::<J, W, $($k,)? true, true>(job),
+            }
+        };
+    }
+    match job.slots {
+        // One slot keeps an instance of its own: inside the compacted instance, beside
+        // the other slot counts' loops, it ran 0.89–0.95× (ARCHITECTURE.md).
+        1 => streams!(call, 1),
+        // Two to four slots: the compacted instance runs plain jobs too (one run of
+        // `slots` slots), so each of those block loops is compiled once per backend.
+        2..=COMPACT_SLOTS => streams!(call_compact),
+        5 => streams!(call, 5),
+        6 => streams!(call, 6),
+        7 => streams!(call, 7),
+        _ => streams!(call, 8),
+    }
+}
+
+/// Runs a job with tangents but no normals through the normals instance: the contract
+/// transforms tangent xyz exactly as it transforms normals (steps 4 and 5: the same sums,
+/// the same renormalisation), so the tangent planes go in as normals, and w, which the
+/// contract copies, is copied here. The bits are the same, and no positions+tangents
+/// instance is compiled: a quarter of every backend's kernel code (ARCHITECTURE.md,
+/// measured alternatives).
+fn tangents_as_normals<'a, J: JointIndex, W: Weight>(
+    job: &mut Job<'a, J, W>,
+    run: impl FnOnce(&mut Job<'a, J, W>),
+) {
+    let (Some([tx, ty, tz, tw]), Some([ox, oy, oz, ow])) = (job.tan.take(), job.out_tan.take())
+    else {
+        return;
+    };
+    job.nrm = Some([tx, ty, tz]);
+    job.out_nrm = Some([ox, oy, oz]);
+    run(job);
+    (job.nrm, job.out_nrm) = (None, None);
+    for (o, &t) in ow.iter_mut().zip(tw) {
+        *o = t;
+    }
+}
+
+/// Writes a backend token's `skin` and its [`Entry`] instances: `entry` (one per slot
+/// count and streams) and `entry_compact`, each inlining [`crate::kernel::run`] or
+/// [`crate::kernel::run_compact`] for `$token`, with `$tail` running the partial last
+/// block.
+///
+/// With `target_feature: "…"` the instances are `#[target_feature]` functions and
+/// [`Entry`] calls them in `unsafe` blocks whose proof is the token (it exists only when
+/// its `new` saw the feature); without, they are plain functions (the instruction set is
+/// on for the whole build, or the backend needs none).
+macro_rules! token_entry {
+    ($token:ty, tail: $tail:expr, target_feature: $f:literal) => {
+        impl $crate::backend::Entry for $token {
+            #[inline]
+            fn call<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const K: usize, const N: bool, const T: bool>(
+                self,
+                job: &mut $crate::job::Job<'_, J, W>,
+            ) {
+                // SAFETY: a token exists only when its `new` saw the instruction set (its
+                // field is private), so the CPU can run `entry`'s target features.
+                unsafe { entry::<J, W, K, N, T>(self, job) }
+            }
+
+            #[inline]
+            fn call_compact<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const N: bool, const T: bool>(
+                self,
+                job: &mut $crate::job::Job<'_, J, W>,
+            ) {
+                // SAFETY: as for `call`.
+                unsafe { entry_compact::<J, W, N, T>(self, job) }
+            }
+        }
+        $crate::backend::token_entry!(@instances $token, $tail, #[target_feature(enable = $f)]);
+    };
+    ($token:ty, tail: $tail:expr) => {
+        impl $crate::backend::Entry for $token {
+            #[inline]
+            fn call<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const K: usize, const N: bool, const T: bool>(
+                self,
+                job: &mut $crate::job::Job<'_, J, W>,
+            ) {
+                entry::<J, W, K, N, T>(self, job);
+            }
+
+            #[inline]
+            fn call_compact<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const N: bool, const T: bool>(
+                self,
+                job: &mut $crate::job::Job<'_, J, W>,
+            ) {
+                entry_compact::<J, W, N, T>(self, job);
+            }
+        }
+        $crate::backend::token_entry!(@instances $token, $tail);
+    };
+    (@instances $token:ty, $tail:expr $(, #[$attr:meta])?) => {
+        impl $token {
+            /// Runs the kernel.
+            #[inline]
+            pub(crate) fn skin<J: $crate::streams::JointIndex, W: $crate::streams::Weight>(self, job: &mut $crate::job::Job<'_, J, W>) {
+                $crate::backend::select(self, job);
+            }
+        }
+
+        /// The kernel instance for K slots and the streams N (normals), T (tangents).
+        $(#[$attr])?
+        fn entry<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const K: usize, const N: bool, const T: bool>(
+            s: $token,
+            job: &mut $crate::job::Job<'_, J, W>,
+        ) {
+            $crate::kernel::run::<$token, J, W, K, N, T>(s, job, $tail);
+        }
+
+        /// The compacted-job instance ([`crate::kernel::run_compact`]).
+        $(#[$attr])?
+        fn entry_compact<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const N: bool, const T: bool>(
+            s: $token,
+            job: &mut $crate::job::Job<'_, J, W>,
+        ) {
+            $crate::kernel::run_compact::<$token, J, W, N, T>(s, job, $tail);
+        }
+    };
+}
+pub(crate) use token_entry;

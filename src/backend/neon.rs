@@ -19,10 +19,9 @@
 
 use core::arch::aarch64::*;
 
-use crate::kernel::{Entry, Job};
 use crate::lanes::{Gather, Simd};
 use crate::palette::JointMatrix;
-use crate::streams::{JointIndex, Weight};
+use crate::streams::JointIndex;
 
 /// Proof that NEON is available (it is on every aarch64 target with the `neon`
 /// feature, which is the default).
@@ -35,51 +34,9 @@ impl Neon {
     pub(crate) fn new() -> Option<Self> {
         if cfg!(target_feature = "neon") { Some(Self(())) } else { None }
     }
-
-    /// Runs the kernel.
-    #[inline]
-    pub(crate) fn skin<J: JointIndex, W: Weight>(self, job: &mut Job<'_, J, W>) {
-        crate::kernel::select(self, job);
-    }
 }
 
-impl Entry for Neon {
-    #[inline]
-    fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
-        self,
-        job: &mut Job<'_, J, W>,
-    ) {
-        // SAFETY: a token exists only when `new` saw the `neon` target feature (its field
-        // is private), so the CPU can run `entry`'s target feature.
-        unsafe { entry::<J, W, K, N, T>(self, job) }
-    }
-
-    #[inline]
-    fn call_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
-        self,
-        job: &mut Job<'_, J, W>,
-    ) {
-        // SAFETY: as for `call`.
-        unsafe { entry_compact::<J, W, N, T>(self, job) }
-    }
-}
-
-#[target_feature(enable = "neon")]
-fn entry<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
-    s: Neon,
-    job: &mut Job<'_, J, W>,
-) {
-    crate::kernel::run::<Neon, J, W, K, N, T>(s, job, crate::backend::scalar::tail::<J, W>);
-}
-
-/// The compacted-job instance ([`crate::kernel::run_compact`]).
-#[target_feature(enable = "neon")]
-fn entry_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
-    s: Neon,
-    job: &mut Job<'_, J, W>,
-) {
-    crate::kernel::run_compact::<Neon, J, W, N, T>(s, job, crate::backend::scalar::tail::<J, W>);
-}
+crate::backend::token_entry!(Neon, tail: crate::backend::scalar::tail::<J, W>, target_feature: "neon");
 
 /// 4×4 transpose of `[a, b, c, d]` (rows) into columns. Takes the token as proof of
 /// NEON.

@@ -20,10 +20,8 @@ use core::simd::cmp::SimdPartialOrd;
 use core::simd::{Select, Simd, simd_swizzle};
 
 use crate::fmath;
-use crate::kernel::{Entry, Job};
 use crate::lanes;
 use crate::palette::JointMatrix;
-use crate::streams::{JointIndex, Weight};
 
 type F8 = Simd<f32, 8>;
 type F4 = Simd<f32, 4>;
@@ -38,51 +36,10 @@ impl Portable {
     pub(crate) fn new() -> Option<Self> {
         Some(Self)
     }
-
-    /// Runs the kernel.
-    #[inline]
-    pub(crate) fn skin<J: JointIndex, W: Weight>(self, job: &mut Job<'_, J, W>) {
-        crate::kernel::select(self, job);
-    }
 }
 
-impl Entry for Portable {
-    #[inline]
-    fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
-        self,
-        job: &mut Job<'_, J, W>,
-    ) {
-        entry::<J, W, K, N, T>(self, job);
-    }
-
-    #[inline]
-    fn call_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
-        self,
-        job: &mut Job<'_, J, W>,
-    ) {
-        entry_compact::<J, W, N, T>(self, job);
-    }
-}
-
-/// The kernel instance for portable vectors (a plain function: no target features).
-fn entry<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
-    s: Portable,
-    job: &mut Job<'_, J, W>,
-) {
-    crate::kernel::run::<Portable, J, W, K, N, T>(s, job, crate::backend::scalar::tail::<J, W>);
-}
-
-/// The compacted-job instance ([`crate::kernel::run_compact`]).
-fn entry_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
-    s: Portable,
-    job: &mut Job<'_, J, W>,
-) {
-    crate::kernel::run_compact::<Portable, J, W, N, T>(
-        s,
-        job,
-        crate::backend::scalar::tail::<J, W>,
-    );
-}
+// Portable vectors need no target feature: plain functions.
+crate::backend::token_entry!(Portable, tail: crate::backend::scalar::tail::<J, W>);
 
 /// 4×4 transpose of `[a, b, c, d]` (rows) into columns. Swizzles only move bits.
 #[inline(always)]

@@ -2,7 +2,7 @@
 //! must match bit for bit (it is the same kernel, at `LANES = 1`).
 
 use crate::fmath;
-use crate::kernel::{self, Entry, Job};
+use crate::job::Job;
 use crate::lanes::Simd;
 use crate::palette::JointMatrix;
 use crate::streams::{JointIndex, Weight};
@@ -11,12 +11,8 @@ use crate::streams::{JointIndex, Weight};
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Scalar;
 
-impl Scalar {
-    /// Runs the kernel.
-    pub(crate) fn skin<J: JointIndex, W: Weight>(self, job: &mut Job<'_, J, W>) {
-        kernel::select(self, job);
-    }
-}
+// One lane: no partial block, so no tail.
+crate::backend::token_entry!(Scalar, tail: |_| {});
 
 /// The partial last block of a SIMD backend's job, handed over as a plain job (for a
 /// compacted job, with its group's slot count): this backend's instance for that slot
@@ -31,24 +27,7 @@ impl Scalar {
     expect(dead_code, reason = "only the SIMD backends have a partial block")
 )]
 pub(crate) fn tail<J: JointIndex, W: Weight>(job: &mut Job<'_, J, W>) {
-    kernel::select(Scalar, job);
-}
-
-impl Entry for Scalar {
-    fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
-        self,
-        job: &mut Job<'_, J, W>,
-    ) {
-        // One lane: no partial block, so no tail.
-        kernel::run::<Self, J, W, K, N, T>(self, job, |_| {});
-    }
-
-    fn call_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
-        self,
-        job: &mut Job<'_, J, W>,
-    ) {
-        kernel::run_compact::<Self, J, W, N, T>(self, job, |_| {});
-    }
+    crate::backend::select(Scalar, job);
 }
 
 impl Simd for Scalar {

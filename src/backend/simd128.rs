@@ -18,10 +18,9 @@
 
 use core::arch::wasm32::*;
 
-use crate::kernel::{Entry, Job};
 use crate::lanes::{Gather, Simd};
 use crate::palette::JointMatrix;
-use crate::streams::{JointIndex, Weight};
+use crate::streams::JointIndex;
 
 /// Proof that simd128 is enabled (compile time: the module exists only then).
 #[derive(Clone, Copy, Debug)]
@@ -34,48 +33,11 @@ impl Simd128 {
     pub(crate) fn new() -> Option<Self> {
         if cfg!(target_feature = "simd128") { Some(Self(())) } else { None }
     }
-
-    /// Runs the kernel.
-    #[inline]
-    pub(crate) fn skin<J: JointIndex, W: Weight>(self, job: &mut Job<'_, J, W>) {
-        crate::kernel::select(self, job);
-    }
 }
 
-impl Entry for Simd128 {
-    #[inline]
-    fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
-        self,
-        job: &mut Job<'_, J, W>,
-    ) {
-        entry::<J, W, K, N, T>(self, job);
-    }
-
-    #[inline]
-    fn call_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
-        self,
-        job: &mut Job<'_, J, W>,
-    ) {
-        entry_compact::<J, W, N, T>(self, job);
-    }
-}
-
-/// The kernel instance for simd128. A plain function: the whole crate is compiled with
-/// simd128 enabled, so no `#[target_feature]` (and no `unsafe` call) is needed.
-fn entry<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
-    s: Simd128,
-    job: &mut Job<'_, J, W>,
-) {
-    crate::kernel::run::<Simd128, J, W, K, N, T>(s, job, crate::backend::scalar::tail::<J, W>);
-}
-
-/// The compacted-job instance ([`crate::kernel::run_compact`]).
-fn entry_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
-    s: Simd128,
-    job: &mut Job<'_, J, W>,
-) {
-    crate::kernel::run_compact::<Simd128, J, W, N, T>(s, job, crate::backend::scalar::tail::<J, W>);
-}
+// The whole crate is compiled with simd128 enabled: plain functions, no
+// `#[target_feature]` (and no `unsafe` call).
+crate::backend::token_entry!(Simd128, tail: crate::backend::scalar::tail::<J, W>);
 
 /// 4×4 transpose of `[a, b, c, d]` (rows) into columns. Shuffles only move bits.
 #[inline(always)]

@@ -4,16 +4,15 @@
 
 use core::arch::x86_64::*;
 
-use crate::kernel::{Entry, Job};
 use crate::lanes::{Gather, Simd};
 use crate::palette::JointMatrix;
-use crate::streams::{JointIndex, Weight};
+use crate::streams::JointIndex;
 
 /// Proof that the CPU has AVX2.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Avx2(());
 
-super::token_entry!(Avx2, "avx2");
+super::x86_token!(Avx2, "avx2");
 
 /// In-lane 4×4 transposes of `[a, b, c, d]`: each 128-bit half is transposed on its own.
 #[inline(always)]
@@ -142,7 +141,8 @@ impl Simd for Avx2 {
         // Vertices are blended in the order 0, 4, 1, 5, 2, 6, 3, 7 and each row 2 is
         // paired with its partner's as soon as both exist, so at most twelve registers
         // of matrix state are live (eight row-0–1 halves and four row-2 pairs) instead
-        // of sixteen: the blend then runs without spilling.
+        // of sixteen. That keeps the blend's matrix state in registers; what still spills
+        // at larger K (pointers, offsets: ARCHITECTURE.md, the bound table) is not it.
         let (a0, a4, p0) = pair(self, f(0), f(4));
         let (a1, a5, p1) = pair(self, f(1), f(5));
         let (a2, a6, p2) = pair(self, f(2), f(6));

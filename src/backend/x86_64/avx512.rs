@@ -5,16 +5,15 @@
 
 use core::arch::x86_64::*;
 
-use crate::kernel::{Entry, Job};
 use crate::lanes::{Gather, Simd};
 use crate::palette::JointMatrix;
-use crate::streams::{JointIndex, Weight};
+use crate::streams::JointIndex;
 
 /// Proof that the CPU has AVX-512F.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Avx512(());
 
-super::token_entry!(Avx512, "avx512f");
+super::x86_token!(Avx512, "avx512f");
 
 /// In-lane 4×4 transposes: every 128-bit block of the four inputs is transposed on its
 /// own, so block q of output c holds column c of row q for the four vertices.

@@ -59,9 +59,9 @@ pub(crate) fn entry_ptr<S: Simd, J: JointIndex, const K: usize>(
     unsafe { g.palette().as_ptr().cast::<u8>().add(offset).cast::<f32>() }
 }
 
-/// Implements [`crate::kernel::Entry`] and the `new`/`skin` shape for a token whose
-/// kernel entry point is `$entry` (a `#[target_feature]` function).
-macro_rules! token_entry {
+/// The `new` of a token whose instruction set `$f` is detected at run time, and its
+/// kernel instances ([`crate::backend::token_entry!`]) as `#[target_feature]` functions.
+macro_rules! x86_token {
     ($token:ident, $f:tt) => {
         impl $token {
             /// The token, if the CPU has the instruction set.
@@ -69,59 +69,13 @@ macro_rules! token_entry {
             pub(crate) fn new() -> Option<Self> {
                 if super::has_feature!($f) { Some(Self(())) } else { None }
             }
-
-            /// Runs the kernel.
-            #[inline]
-            pub(crate) fn skin<J: JointIndex, W: Weight>(self, job: &mut Job<'_, J, W>) {
-                crate::kernel::select(self, job);
-            }
         }
 
-        impl Entry for $token {
-            #[inline]
-            fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
-                self,
-                job: &mut Job<'_, J, W>,
-            ) {
-                // SAFETY: a token exists only when `new` saw the instruction set (its
-                // field is private), so the CPU can run `entry`'s target features.
-                unsafe { entry::<J, W, K, N, T>(self, job) }
-            }
-
-            #[inline]
-            fn call_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
-                self,
-                job: &mut Job<'_, J, W>,
-            ) {
-                // SAFETY: as for `call`.
-                unsafe { entry_compact::<J, W, N, T>(self, job) }
-            }
-        }
-
-        #[target_feature(enable = $f)]
-        fn entry<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
-            s: $token,
-            job: &mut Job<'_, J, W>,
-        ) {
-            crate::kernel::run::<$token, J, W, K, N, T>(
-                s,
-                job,
-                crate::backend::scalar::tail::<J, W>,
-            );
-        }
-
-        /// The compacted-job instance ([`crate::kernel::run_compact`]).
-        #[target_feature(enable = $f)]
-        fn entry_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
-            s: $token,
-            job: &mut Job<'_, J, W>,
-        ) {
-            crate::kernel::run_compact::<$token, J, W, N, T>(
-                s,
-                job,
-                crate::backend::scalar::tail::<J, W>,
-            );
-        }
+        crate::backend::token_entry!(
+            $token,
+            tail: crate::backend::scalar::tail::<J, W>,
+            target_feature: $f
+        );
     };
 }
-pub(crate) use token_entry;
+pub(crate) use x86_token;

@@ -3,16 +3,15 @@
 
 use core::arch::x86_64::*;
 
-use crate::kernel::{Entry, Job};
 use crate::lanes::{Gather, Simd};
 use crate::palette::JointMatrix;
-use crate::streams::{JointIndex, Weight};
+use crate::streams::JointIndex;
 
 /// Proof that SSE2 is available (it is on every x86_64 CPU).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Sse2(());
 
-super::token_entry!(Sse2, "sse2");
+super::x86_token!(Sse2, "sse2");
 
 /// 4×4 transpose of `[a, b, c, d]` (rows) into columns.
 #[inline(always)]

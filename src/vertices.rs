@@ -1,0 +1,736 @@
+//! Array-of-structures vertices in and out: glam slices (`&[Vec3]` in, `&mut [Vec3]`
+//! out) and interleaved GPU vertex buffers (position, normal and tangent at byte offsets
+//! within a stride).
+//!
+//! The kernel runs on planes. These calls cut the mesh into runs of [`RUN`] vertices;
+//! each run's inputs are split into planes on the stack (glam input only: planar input
+//! is read in place), skinned by the same kernel and contract as [`crate::skin`] (every
+//! run starts on a multiple of [`RUN`], a multiple of every backend's block, so the bits
+//! are those of one `skin` call on the same data), and written out interleaved while the
+//! run is still in L1. Memory beyond L1 is read and written once, as by `skin`; what this
+//! adds is the interleaving of data that is already in cache. The stack holds at most
+//! 20 KiB of planes per call; nothing is allocated.
+
+use core::ops::Range;
+
+use glam::{Vec3, Vec3A, Vec4};
+
+use crate::bounds::Aabb;
+use crate::compact::CompactInfluences;
+use crate::dispatch::{Backend, SkinInput, SkinOptions, SkinOutput, Token, run_one, run_validated};
+use crate::error::{Error, Stream, check_at_least, check_len};
+use crate::palette::JointMatrix;
+use crate::streams::{
+    AnyInfluences, Influences, InfluencesVisitor, JointIndex, Vec3Planes, Vec3PlanesMut,
+    Vec4Planes, Vec4PlanesMut, Weight,
+};
+
+/// Vertices per run: a multiple of every backend's block (16 lanes at most), and small
+/// enough that a run's planes (10 input and 10 output planes of 1 KiB) stay in L1.
+pub const RUN: usize = 256;
+
+mod sealed {
+    use super::*;
+
+    /// What the staged calls need of influences: their size, and a run of them skinned.
+    pub trait RunRange {
+        fn vertices(&self) -> usize;
+        fn max_joint(&self) -> Option<u32>;
+        /// Skins vertices `r` (a multiple of [`RUN`](super::RUN) from the start) from
+        /// `input` into `output`, both `r.len()` long.
+        // The trait is sealed (no one outside the crate can name it), so the crate-private
+        // token in its signature is out of reach too.
+        #[allow(private_interfaces)]
+        fn run(
+            &self,
+            token: Token,
+            palette: &[JointMatrix],
+            r: Range<usize>,
+            input: &SkinInput<'_>,
+            output: &mut SkinOutput<'_>,
+            options: SkinOptions,
+        ) -> Result<(), Error>;
+    }
+
+    pub trait Sealed {}
+    impl Sealed for glam::Vec3 {}
+    impl Sealed for glam::Vec3A {}
+    impl Sealed for [f32; 3] {}
+    impl Sealed for glam::Vec4 {}
+    impl Sealed for [f32; 4] {}
+}
+
+/// A three-float vertex attribute stored as one value per vertex: [`Vec3`], [`Vec3A`] or
+/// `[f32; 3]`.
+pub trait Vec3Like: Copy + sealed::Sealed {
+    /// The components.
+    fn components(self) -> [f32; 3];
+    /// From components.
+    fn from_components(a: [f32; 3]) -> Self;
+}
+
+/// A four-float vertex attribute (tangents: xyz and the handedness w): [`Vec4`] or
+/// `[f32; 4]`.
+pub trait Vec4Like: Copy + sealed::Sealed {
+    /// The components.
+    fn components(self) -> [f32; 4];
+    /// From components.
+    fn from_components(a: [f32; 4]) -> Self;
+}
+
+/// `components`/`from_components` through the type's own conversions.
+macro_rules! like {
+    ($trait:ident, $n:literal: $($t:ty => $to:expr, $from:expr;)*) => {$(
+        impl $trait for $t {
+            #[inline(always)]
+            fn components(self) -> [f32; $n] {
+                $to(self)
+            }
+            #[inline(always)]
+            fn from_components(a: [f32; $n]) -> Self {
+                $from(a)
+            }
+        }
+    )*};
+}
+like!(Vec3Like, 3:
+    Vec3 => |v: Vec3| Vec3::to_array(&v), Vec3::from_array;
+    Vec3A => |v: Vec3A| Vec3A::to_array(&v), Vec3A::from_array;
+    [f32; 3] => |v| v, |a| a;
+);
+like!(Vec4Like, 4:
+    Vec4 => |v: Vec4| Vec4::to_array(&v), Vec4::from_array;
+    [f32; 4] => |v| v, |a| a;
+);
+
+/// Bind-pose vertices as slices of values ([`Vec3`] or `[f32; 3]`, tangents [`Vec4`] or
+/// `[f32; 4]`). Normals and tangents are read when their output is asked for; their
+/// lengths are checked either way.
+#[derive(Clone, Copy, Debug)]
+pub struct AosInput<'a, V3 = Vec3, V4 = Vec4> {
+    /// Bind-pose positions.
+    pub positions: &'a [V3],
+    /// Bind-pose normals, if any.
+    pub normals: Option<&'a [V3]>,
+    /// Bind-pose tangents, if any.
+    pub tangents: Option<&'a [V4]>,
+}
+
+impl<'a, V3> AosInput<'a, V3, Vec4> {
+    /// Positions only (tangents, if added, may be [`Vec4`] or `[f32; 4]`).
+    pub fn new(positions: &'a [V3]) -> Self {
+        Self { positions, normals: None, tangents: None }
+    }
+}
+
+impl<'a, V3, V4> AosInput<'a, V3, V4> {
+    /// Adds normals.
+    pub fn with_normals(mut self, normals: &'a [V3]) -> Self {
+        self.normals = Some(normals);
+        self
+    }
+
+    /// Adds tangents.
+    pub fn with_tangents<T4>(self, tangents: &'a [T4]) -> AosInput<'a, V3, T4> {
+        AosInput { positions: self.positions, normals: self.normals, tangents: Some(tangents) }
+    }
+}
+
+/// Where skinned vertices go, as slices of values. A stream is skinned exactly when its
+/// output is given.
+#[derive(Debug)]
+pub struct AosOutput<'a, V3 = Vec3, V4 = Vec4> {
+    /// Skinned positions.
+    pub positions: &'a mut [V3],
+    /// Skinned normals (needs input normals).
+    pub normals: Option<&'a mut [V3]>,
+    /// Skinned tangents (needs input tangents; w is copied).
+    pub tangents: Option<&'a mut [V4]>,
+    /// Where to write the box of the skinned positions, if wanted.
+    pub bounds: Option<&'a mut Aabb>,
+}
+
+impl<'a, V3> AosOutput<'a, V3, Vec4> {
+    /// Positions only (tangents, if added, may be [`Vec4`] or `[f32; 4]`).
+    pub fn new(positions: &'a mut [V3]) -> Self {
+        Self { positions, normals: None, tangents: None, bounds: None }
+    }
+}
+
+impl<'a, V3, V4> AosOutput<'a, V3, V4> {
+    /// Adds normals.
+    pub fn with_normals(mut self, normals: &'a mut [V3]) -> Self {
+        self.normals = Some(normals);
+        self
+    }
+
+    /// Adds tangents.
+    pub fn with_tangents<T4>(self, tangents: &'a mut [T4]) -> AosOutput<'a, V3, T4> {
+        let Self { positions, normals, bounds, .. } = self;
+        AosOutput { positions, normals, tangents: Some(tangents), bounds }
+    }
+
+    /// Asks for the box of the skinned positions (as [`SkinOutput::with_bounds`]).
+    pub fn with_bounds(mut self, bounds: &'a mut Aabb) -> Self {
+        self.bounds = Some(bounds);
+        self
+    }
+}
+
+/// Where each skinned attribute goes in an interleaved vertex buffer: a GPU vertex
+/// layout. Positions and normals are three native-endian `f32`, tangents four; offsets
+/// are in bytes from the start of a vertex and need no alignment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct VertexLayout {
+    /// Bytes from one vertex to the next.
+    pub stride: usize,
+    /// Byte offset of the position.
+    pub position: usize,
+    /// Byte offset of the normal, if the buffer has one.
+    pub normal: Option<usize>,
+    /// Byte offset of the tangent, if the buffer has one.
+    pub tangent: Option<usize>,
+}
+
+impl VertexLayout {
+    /// Position, then normal, then tangent, tightly packed (12, 24 or 40 bytes a vertex
+    /// with both).
+    pub const fn packed(normals: bool, tangents: bool) -> Self {
+        let normal = if normals { Some(12) } else { None };
+        let tangent = if tangents { Some(if normals { 24 } else { 12 }) } else { None };
+        let stride = 12 + if normals { 12 } else { 0 } + if tangents { 16 } else { 0 };
+        Self { stride, position: 0, normal, tangent }
+    }
+
+    /// The attributes written, with their sizes.
+    fn attributes(&self) -> [(Stream, Option<usize>, usize); 3] {
+        [
+            (Stream::OutPositions, Some(self.position), 12),
+            (Stream::OutNormals, self.normal, 12),
+            (Stream::OutTangents, self.tangent, 16),
+        ]
+    }
+
+    /// Checks that every attribute fits within the stride and no two overlap.
+    ///
+    /// # Errors
+    /// [`Error::AttributeOutsideStride`], then [`Error::AttributesOverlap`].
+    pub fn check(&self) -> Result<(), Error> {
+        let attrs = self.attributes();
+        for (stream, offset, size) in attrs {
+            if let Some(offset) = offset
+                && offset.checked_add(size).is_none_or(|end| end > self.stride)
+            {
+                return Err(Error::AttributeOutsideStride {
+                    stream,
+                    offset,
+                    size,
+                    stride: self.stride,
+                });
+            }
+        }
+        for (i, &(a, oa, sa)) in attrs.iter().enumerate() {
+            for &(b, ob, sb) in &attrs[i + 1..] {
+                if let (Some(oa), Some(ob)) = (oa, ob)
+                    && oa < ob + sb
+                    && ob < oa + sa
+                {
+                    let (first, second) = if oa <= ob { (a, b) } else { (b, a) };
+                    return Err(Error::AttributesOverlap { first, second });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// An interleaved vertex buffer to skin into: `bytes` holds one vertex every
+/// `layout.stride` bytes; the call writes each attribute the layout has (and only
+/// those bytes: whatever else a vertex holds, UVs or colours, is left as it is).
+#[derive(Debug)]
+pub struct VertexBufferOutput<'a> {
+    /// The buffer: at least `vertices × stride` bytes.
+    pub bytes: &'a mut [u8],
+    /// Where the attributes go.
+    pub layout: VertexLayout,
+    /// Where to write the box of the skinned positions, if wanted.
+    pub bounds: Option<&'a mut Aabb>,
+}
+
+impl<'a> VertexBufferOutput<'a> {
+    /// A buffer with its layout.
+    pub fn new(bytes: &'a mut [u8], layout: VertexLayout) -> Self {
+        Self { bytes, layout, bounds: None }
+    }
+
+    /// Asks for the box of the skinned positions (as [`SkinOutput::with_bounds`]).
+    pub fn with_bounds(mut self, bounds: &'a mut Aabb) -> Self {
+        self.bounds = Some(bounds);
+        self
+    }
+}
+
+/// One run's planes on the stack.
+struct Scratch {
+    pos: [[f32; RUN]; 3],
+    nrm: [[f32; RUN]; 3],
+    tan: [[f32; RUN]; 4],
+}
+
+impl Scratch {
+    const fn new() -> Self {
+        Self { pos: [[0.0; RUN]; 3], nrm: [[0.0; RUN]; 3], tan: [[0.0; RUN]; 4] }
+    }
+}
+
+fn planes3(p: &[[f32; RUN]; 3], n: usize) -> Result<Vec3Planes<'_>, Error> {
+    Vec3Planes::new(&p[0][..n], &p[1][..n], &p[2][..n])
+}
+
+fn planes3_mut(p: &mut [[f32; RUN]; 3], n: usize) -> Result<Vec3PlanesMut<'_>, Error> {
+    let [x, y, z] = p;
+    Vec3PlanesMut::new(&mut x[..n], &mut y[..n], &mut z[..n])
+}
+
+/// What a run reads: planar input sliced in place, or values split into the scratch.
+trait Source {
+    fn len_check(&self, n: usize) -> Result<(), Error>;
+    fn has(&self) -> (bool, bool);
+    /// Run `r`'s input: the streams `want` (normals, tangents) asks for, and positions.
+    fn run<'s>(
+        &'s self,
+        r: Range<usize>,
+        s: &'s mut Scratch,
+        want: (bool, bool),
+    ) -> Result<SkinInput<'s>, Error>;
+}
+
+impl Source for SkinInput<'_> {
+    fn len_check(&self, n: usize) -> Result<(), Error> {
+        check_len(Stream::Positions, n, self.positions.len())?;
+        if let Some(i) = &self.normals {
+            check_len(Stream::Normals, n, i.len())?;
+        }
+        if let Some(i) = &self.tangents {
+            check_len(Stream::Tangents, n, i.len())?;
+        }
+        Ok(())
+    }
+    fn has(&self) -> (bool, bool) {
+        (self.normals.is_some(), self.tangents.is_some())
+    }
+    fn run<'s>(
+        &'s self,
+        r: Range<usize>,
+        _: &'s mut Scratch,
+        want: (bool, bool),
+    ) -> Result<SkinInput<'s>, Error> {
+        let mut input = self.slice(r)?;
+        if !want.0 {
+            input.normals = None;
+        }
+        if !want.1 {
+            input.tangents = None;
+        }
+        Ok(input)
+    }
+}
+
+impl<V3: Vec3Like, V4: Vec4Like> Source for AosInput<'_, V3, V4> {
+    fn len_check(&self, n: usize) -> Result<(), Error> {
+        check_len(Stream::Positions, n, self.positions.len())?;
+        if let Some(i) = self.normals {
+            check_len(Stream::Normals, n, i.len())?;
+        }
+        if let Some(i) = self.tangents {
+            check_len(Stream::Tangents, n, i.len())?;
+        }
+        Ok(())
+    }
+    fn has(&self) -> (bool, bool) {
+        (self.normals.is_some(), self.tangents.is_some())
+    }
+    fn run<'s>(
+        &'s self,
+        r: Range<usize>,
+        s: &'s mut Scratch,
+        want: (bool, bool),
+    ) -> Result<SkinInput<'s>, Error> {
+        let n = r.len();
+        let normals = self.normals.filter(|_| want.0);
+        let tangents = self.tangents.filter(|_| want.1);
+        let split3 = |src: &[V3], dst: &mut [[f32; RUN]; 3]| {
+            for (i, v) in src.iter().enumerate() {
+                let [x, y, z] = v.components();
+                (dst[0][i], dst[1][i], dst[2][i]) = (x, y, z);
+            }
+        };
+        let pos = self.positions.get(r.clone()).unwrap_or_default();
+        split3(pos, &mut s.pos);
+        if let Some(nrm) = normals {
+            split3(nrm.get(r.clone()).unwrap_or_default(), &mut s.nrm);
+        }
+        if let Some(tan) = tangents {
+            for (i, v) in tan.get(r.clone()).unwrap_or_default().iter().enumerate() {
+                let [x, y, z, w] = v.components();
+                (s.tan[0][i], s.tan[1][i], s.tan[2][i], s.tan[3][i]) = (x, y, z, w);
+            }
+        }
+        let Scratch { pos, nrm, tan } = s;
+        let mut input = SkinInput::new(planes3(pos, n)?);
+        if normals.is_some() {
+            input = input.with_normals(planes3(nrm, n)?);
+        }
+        if tangents.is_some() {
+            let [x, y, z, w] = &*tan;
+            input = input.with_tangents(Vec4Planes::new(&x[..n], &y[..n], &z[..n], &w[..n])?);
+        }
+        Ok(input)
+    }
+}
+
+/// Where a run's skinned planes go.
+trait Sink {
+    fn len_check(&self, n: usize) -> Result<(), Error>;
+    fn has(&self) -> (bool, bool);
+    fn wants_bounds(&self) -> bool;
+    fn set_bounds(&mut self, b: Aabb);
+    fn write(&mut self, start: usize, n: usize, s: &Scratch);
+}
+
+impl<V3: Vec3Like, V4: Vec4Like> Sink for AosOutput<'_, V3, V4> {
+    fn len_check(&self, n: usize) -> Result<(), Error> {
+        check_len(Stream::OutPositions, n, self.positions.len())?;
+        if let Some(o) = &self.normals {
+            check_len(Stream::OutNormals, n, o.len())?;
+        }
+        if let Some(o) = &self.tangents {
+            check_len(Stream::OutTangents, n, o.len())?;
+        }
+        Ok(())
+    }
+    fn has(&self) -> (bool, bool) {
+        (self.normals.is_some(), self.tangents.is_some())
+    }
+    fn wants_bounds(&self) -> bool {
+        self.bounds.is_some()
+    }
+    fn set_bounds(&mut self, b: Aabb) {
+        if let Some(o) = &mut self.bounds {
+            **o = b;
+        }
+    }
+    fn write(&mut self, start: usize, n: usize, s: &Scratch) {
+        let join3 = |dst: &mut [V3], src: &[[f32; RUN]; 3]| {
+            for (i, d) in dst.iter_mut().enumerate() {
+                *d = V3::from_components([src[0][i], src[1][i], src[2][i]]);
+            }
+        };
+        let r = start..start + n;
+        join3(self.positions.get_mut(r.clone()).unwrap_or_default(), &s.pos);
+        if let Some(o) = &mut self.normals {
+            join3(o.get_mut(r.clone()).unwrap_or_default(), &s.nrm);
+        }
+        if let Some(o) = &mut self.tangents {
+            for (i, d) in o.get_mut(r).unwrap_or_default().iter_mut().enumerate() {
+                *d = V4::from_components([s.tan[0][i], s.tan[1][i], s.tan[2][i], s.tan[3][i]]);
+            }
+        }
+    }
+}
+
+impl Sink for VertexBufferOutput<'_> {
+    fn len_check(&self, n: usize) -> Result<(), Error> {
+        self.layout.check()?;
+        let needed = n.checked_mul(self.layout.stride).ok_or(Error::LengthMismatch {
+            stream: Stream::VertexBuffer,
+            expected: usize::MAX,
+            found: self.bytes.len(),
+        })?;
+        check_at_least(Stream::VertexBuffer, needed, self.bytes.len())
+    }
+    fn has(&self) -> (bool, bool) {
+        (self.layout.normal.is_some(), self.layout.tangent.is_some())
+    }
+    fn wants_bounds(&self) -> bool {
+        self.bounds.is_some()
+    }
+    fn set_bounds(&mut self, b: Aabb) {
+        if let Some(o) = &mut self.bounds {
+            **o = b;
+        }
+    }
+    fn write(&mut self, start: usize, n: usize, s: &Scratch) {
+        let l = self.layout;
+        let bytes = self.bytes.get_mut(start * l.stride..(start + n) * l.stride);
+        for (i, v) in bytes.unwrap_or_default().chunks_exact_mut(l.stride).enumerate() {
+            put(v, l.position, [s.pos[0][i], s.pos[1][i], s.pos[2][i]]);
+            if let Some(o) = l.normal {
+                put(v, o, [s.nrm[0][i], s.nrm[1][i], s.nrm[2][i]]);
+            }
+            if let Some(o) = l.tangent {
+                put(v, o, [s.tan[0][i], s.tan[1][i], s.tan[2][i], s.tan[3][i]]);
+            }
+        }
+    }
+}
+
+/// Writes `values` as native-endian bytes at `at` (the layout was checked, so the bytes
+/// are inside the vertex).
+#[inline(always)]
+fn put<const N: usize>(vertex: &mut [u8], at: usize, values: [f32; N]) {
+    if let Some(d) = vertex.get_mut(at..at + 4 * N) {
+        for (d, v) in d.chunks_exact_mut(4).zip(values) {
+            d.copy_from_slice(&v.to_ne_bytes());
+        }
+    }
+}
+
+/// Influences the value and vertex-buffer calls take: a typed [`Influences`] view,
+/// compacted [`CompactInfluences`] (each run blends only its groups' counts, as
+/// [`crate::skin_compact`]) or run-time-typed [`AnyInfluences`].
+pub trait SkinInfluences: sealed::RunRange {}
+
+impl<J: JointIndex, W: Weight> SkinInfluences for Influences<'_, J, W> {}
+impl<J: JointIndex, W: Weight> SkinInfluences for CompactInfluences<'_, J, W> {}
+impl SkinInfluences for AnyInfluences<'_> {}
+
+impl<J: JointIndex, W: Weight> sealed::RunRange for Influences<'_, J, W> {
+    fn vertices(&self) -> usize {
+        self.len()
+    }
+    fn max_joint(&self) -> Option<u32> {
+        Influences::max_joint(self)
+    }
+    #[allow(private_interfaces)]
+    fn run(
+        &self,
+        token: Token,
+        palette: &[JointMatrix],
+        r: Range<usize>,
+        input: &SkinInput<'_>,
+        output: &mut SkinOutput<'_>,
+        options: SkinOptions,
+    ) -> Result<(), Error> {
+        let piece = self.slice(r)?;
+        run_validated(token, palette, &piece, None, input, output, options, run_one)
+    }
+}
+
+impl<J: JointIndex, W: Weight> sealed::RunRange for CompactInfluences<'_, J, W> {
+    fn vertices(&self) -> usize {
+        self.len()
+    }
+    fn max_joint(&self) -> Option<u32> {
+        self.influences().max_joint()
+    }
+    #[allow(private_interfaces)]
+    fn run(
+        &self,
+        token: Token,
+        palette: &[JointMatrix],
+        r: Range<usize>,
+        input: &SkinInput<'_>,
+        output: &mut SkinOutput<'_>,
+        options: SkinOptions,
+    ) -> Result<(), Error> {
+        // Runs start on multiples of `RUN`, itself a multiple of `GROUP`: the pieces
+        // group their vertices as the whole does.
+        let piece = self.slice(r)?;
+        let counts = Some(piece.counts());
+        run_validated(token, palette, piece.influences(), counts, input, output, options, run_one)
+    }
+}
+
+impl sealed::RunRange for AnyInfluences<'_> {
+    fn vertices(&self) -> usize {
+        self.len()
+    }
+    fn max_joint(&self) -> Option<u32> {
+        AnyInfluences::max_joint(self)
+    }
+    #[allow(private_interfaces)]
+    fn run(
+        &self,
+        token: Token,
+        palette: &[JointMatrix],
+        r: Range<usize>,
+        input: &SkinInput<'_>,
+        output: &mut SkinOutput<'_>,
+        options: SkinOptions,
+    ) -> Result<(), Error> {
+        struct V<'c, 'i, 'o> {
+            token: Token,
+            palette: &'c [JointMatrix],
+            r: Range<usize>,
+            input: &'c SkinInput<'i>,
+            output: &'c mut SkinOutput<'o>,
+            options: SkinOptions,
+        }
+        impl InfluencesVisitor for V<'_, '_, '_> {
+            type Output = Result<(), Error>;
+            fn visit<J: JointIndex, W: Weight>(self, i: &Influences<'_, J, W>) -> Self::Output {
+                sealed::RunRange::run(
+                    i,
+                    self.token,
+                    self.palette,
+                    self.r,
+                    self.input,
+                    self.output,
+                    self.options,
+                )
+            }
+        }
+        self.visit(V { token, palette, r, input, output, options })
+    }
+}
+
+/// Validates once, then skins run by run. Nothing is written on error.
+fn staged(
+    token: Token,
+    palette: &[JointMatrix],
+    influences: &impl SkinInfluences,
+    input: &impl Source,
+    output: &mut impl Sink,
+    options: SkinOptions,
+) -> Result<(), Error> {
+    let n = influences.vertices();
+    input.len_check(n)?;
+    output.len_check(n)?;
+    let ((in_n, in_t), (out_n, out_t)) = (input.has(), output.has());
+    if out_n && !in_n {
+        return Err(Error::MissingInput { stream: Stream::Normals });
+    }
+    if out_t && !in_t {
+        return Err(Error::MissingInput { stream: Stream::Tangents });
+    }
+    if let Some(max_joint) = influences.max_joint()
+        && max_joint as usize >= palette.len()
+    {
+        return Err(Error::PaletteTooShort { max_joint, palette_len: palette.len() });
+    }
+    let mut scratch = Scratch::new();
+    let mut out = Scratch::new();
+    let mut bounds = output.wants_bounds().then_some(Aabb::EMPTY);
+    let mut start = 0;
+    while start < n {
+        let len = RUN.min(n - start);
+        let r = start..start + len;
+        // Streams whose output is off are not read (the kernel would not either).
+        let input = input.run(r.clone(), &mut scratch, (out_n, out_t))?;
+        let mut run_box = Aabb::EMPTY;
+        {
+            let Scratch { pos, nrm, tan } = &mut out;
+            let mut o = SkinOutput::new(planes3_mut(pos, len)?);
+            if out_n {
+                o = o.with_normals(planes3_mut(nrm, len)?);
+            }
+            if out_t {
+                let [x, y, z, w] = tan;
+                let (x, y, z, w) = (&mut x[..len], &mut y[..len], &mut z[..len], &mut w[..len]);
+                o = o.with_tangents(Vec4PlanesMut::new(x, y, z, w)?);
+            }
+            if bounds.is_some() {
+                o = o.with_bounds(&mut run_box);
+            }
+            influences.run(token, palette, r, &input, &mut o, options)?;
+        }
+        if let Some(b) = &mut bounds {
+            *b = b.raw_merge(run_box);
+        }
+        output.write(start, len, &out);
+        start += len;
+    }
+    if let Some(b) = bounds {
+        output.set_bounds(b.canonical());
+    }
+    Ok(())
+}
+
+impl Backend {
+    /// Skins values in, values out: `&[Vec3]` (or `Vec3A`, `[f32; 3]`) to `&mut [Vec3]`,
+    /// with normals and tangents if given. The same bits as [`Backend::skin`] (or
+    /// [`Backend::skin_compact`] for compacted influences) on the same data in planes
+    /// (see the [module docs](crate::vertices) for how).
+    ///
+    /// # Errors
+    /// [`Error::BackendUnavailable`], then [`Error::LengthMismatch`] for the inputs and
+    /// the outputs, [`Error::MissingInput`] and [`Error::PaletteTooShort`]. Nothing is
+    /// written on error.
+    pub fn skin_aos<V3: Vec3Like, V4: Vec4Like>(
+        self,
+        palette: &[JointMatrix],
+        influences: &impl SkinInfluences,
+        input: &AosInput<'_, V3, V4>,
+        output: &mut AosOutput<'_, V3, V4>,
+        options: SkinOptions,
+    ) -> Result<(), Error> {
+        let token = self.token().ok_or(Error::BackendUnavailable { backend: self.name() })?;
+        staged(token, palette, influences, input, output, options)
+    }
+
+    /// Skins planar streams into an interleaved vertex buffer (a GPU upload), writing the
+    /// attributes `output.layout` has; its normals and tangents are skinned from the
+    /// input's. The same bits as [`Backend::skin`].
+    ///
+    /// # Errors
+    /// [`Error::BackendUnavailable`]; [`Error::LengthMismatch`] for the inputs;
+    /// [`Error::AttributeOutsideStride`] / [`Error::AttributesOverlap`] for the layout;
+    /// [`Error::LengthMismatch`] ([`Stream::VertexBuffer`], in bytes) if the buffer is
+    /// shorter than `vertices × stride`; [`Error::MissingInput`] for a normal or tangent
+    /// attribute without its input; [`Error::PaletteTooShort`]. Nothing is written on
+    /// error.
+    pub fn skin_vertex_buffer(
+        self,
+        palette: &[JointMatrix],
+        influences: &impl SkinInfluences,
+        input: &SkinInput<'_>,
+        output: &mut VertexBufferOutput<'_>,
+        options: SkinOptions,
+    ) -> Result<(), Error> {
+        let token = self.token().ok_or(Error::BackendUnavailable { backend: self.name() })?;
+        staged(token, palette, influences, input, output, options)
+    }
+}
+
+/// [`Backend::skin_aos`] with the fastest backend: glam values in, glam values out.
+///
+/// ```
+/// use skinning::glam::{Affine3A, Vec3};
+/// use skinning::*;
+/// let palette = [JointMatrix::from(Affine3A::from_translation(Vec3::Y))];
+/// let (j, w) = ([0u8; 2], [1.0f32; 2]);
+/// let infl = Influences::new(&[&j], &[&w], 1, WeightSumPolicy::DEFAULT)?;
+/// let rest = [Vec3::ZERO, Vec3::X];
+/// let mut posed = [Vec3::ZERO; 2];
+/// skin_aos(&palette, &infl, &AosInput::new(&rest), &mut AosOutput::new(&mut posed), SkinOptions::default())?;
+/// assert_eq!(posed, [Vec3::Y, Vec3::new(1.0, 1.0, 0.0)]);
+/// # Ok::<(), skinning::Error>(())
+/// ```
+///
+/// # Errors
+/// As [`Backend::skin_aos`].
+pub fn skin_aos<V3: Vec3Like, V4: Vec4Like>(
+    palette: &[JointMatrix],
+    influences: &impl SkinInfluences,
+    input: &AosInput<'_, V3, V4>,
+    output: &mut AosOutput<'_, V3, V4>,
+    options: SkinOptions,
+) -> Result<(), Error> {
+    Backend::detect().skin_aos(palette, influences, input, output, options)
+}
+
+/// [`Backend::skin_vertex_buffer`] with the fastest backend: planar streams in, an
+/// interleaved GPU vertex buffer out.
+///
+/// # Errors
+/// As [`Backend::skin_vertex_buffer`].
+pub fn skin_vertex_buffer(
+    palette: &[JointMatrix],
+    influences: &impl SkinInfluences,
+    input: &SkinInput<'_>,
+    output: &mut VertexBufferOutput<'_>,
+    options: SkinOptions,
+) -> Result<(), Error> {
+    Backend::detect().skin_vertex_buffer(palette, influences, input, output, options)
+}
