@@ -12,6 +12,7 @@
 //! cargo run --release --example bench_report -- --quick      # seconds (smoke run)
 //! SKINNING_MODELS=../shared/models cargo run --release --example bench_report -- --real  # real characters only
 //! cargo run --release --example bench_report -- --threads    # threads and bounds only
+//! cargo run --release --example bench_report -- --values     # glam values and vertex buffers only
 //! cargo run --release --example bench_report -- --rounds 31 --out target/report
 //! benches/ozz-rs.sh run --release --example bench_report     # with ozz_rs (nightly)
 //! ```
@@ -487,6 +488,46 @@ fn threads_and_bounds(rounds: usize, quick: bool) -> String {
     md
 }
 
+/// The "values in and out" section (issue 14): the planar call against glam values in
+/// and out (`skin_aos`) and planes in, an interleaved vertex buffer out
+/// (`skin_vertex_buffer`), the detected backend, K = 4, P and P+N, 10k and 1M vertices.
+#[cfg(not(target_arch = "wasm32"))]
+fn values_in_and_out(rounds: usize, quick: bool) -> String {
+    let best = Backend::detect();
+    let plain = Engine::Crate(best);
+    let (aos, vb) = (Engine::Aos(best), Engine::VertexBuffer(best));
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "Backend {}; K=4. Median M vertices/s; ratios are medians of per-round ratios against the planar \
+         `skin` in the same round; naive glam is the per-vertex glam loop (values in and out).\n\n| vertices | streams | `skin` (planes) | glam in/out | ÷ planes | vertex buffer out | ÷ planes | naive glam | glam in/out ÷ naive |\n|---:|---|---:|---:|---:|---:|---:|---:|---:|",
+        best.name()
+    );
+    let sizes: &[usize] = if quick { &[10_000] } else { &[10_000, 1_000_000] };
+    for &n in sizes {
+        for streams in [Streams::P, Streams::Pn] {
+            let c = Config { n, slots: 4, streams, quantised: false };
+            let r = run_config(c, &[plain, aos, vb, Engine::NaiveGlam], rounds);
+            let m = |e| r.median(e).unwrap_or(f64::NAN);
+            let q = |e| round_ratio(&r, e, plain).unwrap_or(f64::NAN);
+            let _ = writeln!(
+                md,
+                "| {} | {} | {:.1} | {:.1} | **{:.3}** | {:.1} | **{:.3}** | {:.1} | **{:.3}** |",
+                thousands(n),
+                if streams == Streams::P { "P" } else { "P+N" },
+                m(plain),
+                m(aos),
+                q(aos),
+                m(vb),
+                q(vb),
+                m(Engine::NaiveGlam),
+                round_ratio(&r, aos, Engine::NaiveGlam).unwrap_or(f64::NAN)
+            );
+        }
+    }
+    md
+}
+
 /// The "real characters" section: each character as stored (all slots), compacted,
 /// compacted and reordered, naive glam (and ozz_rs when built in), P+N, at its own
 /// size and repeated to about 100k vertices.
@@ -587,6 +628,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut quick = false;
     let mut real_only = false;
     let mut threads_only = false;
+    let mut values_only = false;
     let mut out_dir = std::path::PathBuf::from("target/bench_report");
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -594,11 +636,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--quick" => quick = true,
             "--real" => real_only = true,
             "--threads" => threads_only = true,
+            "--values" => values_only = true,
             "--rounds" => rounds = args.next().and_then(|v| v.parse().ok()).ok_or("--rounds N")?,
             "--out" => out_dir = args.next().ok_or("--out DIR")?.into(),
             "-h" | "--help" => {
                 println!(
-                    "usage: bench_report [--quick] [--real] [--threads] [--rounds N] [--out DIR]"
+                    "usage: bench_report [--quick] [--real] [--threads] [--values] [--rounds N] [--out DIR]"
                 );
                 return Ok(());
             }
@@ -610,7 +653,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let sizes: &[usize] =
         if quick { &[1_000, 10_000] } else { &[1_000, 10_000, 100_000, 1_000_000] };
-    let sizes = if real_only || threads_only { &[][..] } else { sizes };
+    let only = real_only || threads_only || values_only;
+    let sizes = if only { &[][..] } else { sizes };
     let mut configs: Vec<Config> = sizes
         .iter()
         .map(|&n| Config { n, slots: 4, streams: Streams::Pn, quantised: false })
@@ -623,7 +667,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (4, Streams::Pnt),
         (8, Streams::Pn),
     ];
-    if !quick && !real_only && !threads_only {
+    if !quick && !only {
         configs.extend(at_10k.map(|(slots, streams)| Config {
             n: 10_000,
             slots,
@@ -663,12 +707,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     md.push_str("\n### Goals (issue 4)\n\n");
     md.push_str(&goals(&results));
     #[cfg(not(target_arch = "wasm32"))]
-    if threads_only || !real_only {
+    if threads_only || !only {
         md.push_str("\n### Threads and bounds\n\n");
         md.push_str(&threads_and_bounds(rounds, quick));
     }
     #[cfg(not(target_arch = "wasm32"))]
-    if (!quick || real_only) && !threads_only {
+    if values_only || !only {
+        md.push_str("\n### Values in and out\n\n");
+        md.push_str(&values_in_and_out(rounds, quick));
+    }
+    #[cfg(not(target_arch = "wasm32"))]
+    if (!quick || real_only) && !threads_only && !values_only {
         md.push_str("\n### Real characters\n\n");
         md.push_str(&real_characters(rounds)?);
     }

@@ -15,9 +15,10 @@
 
 use glam::{Affine3A, Mat4, Quat, Vec3, Vec4};
 use skinning::{
-    Backend, CompactBuffer, InfluenceBuffer, JointIndex, JointMatrix, PlaneLayout, SkinInput,
-    SkinOptions, SkinOutput, Unorm16, Vec3Buffer, Vec3Planes, Vec3PlanesMut, Vec4Buffer,
-    Vec4Planes, Vec4PlanesMut, VertexOrder, Weight, WeightSumPolicy,
+    AosInput, AosOutput, Backend, CompactBuffer, InfluenceBuffer, JointIndex, JointMatrix,
+    PlaneLayout, SkinInput, SkinOptions, SkinOutput, Unorm16, Vec3Buffer, Vec3Planes,
+    Vec3PlanesMut, Vec4Buffer, Vec4Planes, Vec4PlanesMut, VertexBufferOutput, VertexLayout,
+    VertexOrder, Weight, WeightSumPolicy,
 };
 
 /// xorshift64: small, fixed-seed, the same sequence everywhere.
@@ -349,6 +350,8 @@ pub struct Outputs {
     pub aos_pos: Vec<Vec3>,
     pub aos_nrm: Vec<Vec3>,
     pub aos_tan: Vec<Vec4>,
+    /// [`Engine::VertexBuffer`]'s buffer: room for 40 bytes a vertex.
+    pub vertex_buffer: Vec<u8>,
     #[cfg(skinning_ozz_rs)]
     pub ozz_rs_pos: Vec<glam_ozz::Vec3>,
     #[cfg(skinning_ozz_rs)]
@@ -365,6 +368,7 @@ impl Outputs {
             aos_pos: vec![Vec3::ZERO; n],
             aos_nrm: vec![Vec3::ZERO; n],
             aos_tan: vec![Vec4::ZERO; n],
+            vertex_buffer: vec![0; 40 * n],
             #[cfg(skinning_ozz_rs)]
             ozz_rs_pos: vec![glam_ozz::Vec3::ZERO; n],
             #[cfg(skinning_ozz_rs)]
@@ -394,6 +398,12 @@ pub enum Engine {
     /// default chunk).
     #[cfg(not(target_arch = "wasm32"))]
     Parallel(Backend),
+    /// One of this crate's backends, glam values in and out (`Backend::skin_aos` on
+    /// the scene's `Vec3`/`Vec4` slices).
+    Aos(Backend),
+    /// One of this crate's backends, planes in, an interleaved vertex buffer out
+    /// (`Backend::skin_vertex_buffer`, the packed 12/24/40-byte layout).
+    VertexBuffer(Backend),
     /// The per-vertex loop a Rust user would write with glam.
     NaiveGlam,
     /// The memory-traffic bound: the same bytes read and written, no arithmetic.
@@ -442,6 +452,18 @@ impl Engine {
                 Backend::Avx2 => "avx2 par_skin",
                 Backend::Sse2 => "sse2 par_skin",
                 _ => "scalar par_skin",
+            },
+            Engine::Aos(b) => match b {
+                Backend::Avx512 => "avx512 glam in/out",
+                Backend::Avx2 => "avx2 glam in/out",
+                Backend::Sse2 => "sse2 glam in/out",
+                _ => "scalar glam in/out",
+            },
+            Engine::VertexBuffer(b) => match b {
+                Backend::Avx512 => "avx512 vertex buffer out",
+                Backend::Avx2 => "avx2 vertex buffer out",
+                Backend::Sse2 => "sse2 vertex buffer out",
+                _ => "scalar vertex buffer out",
             },
             Engine::NaiveGlam => "naive_glam",
             Engine::Bandwidth => "bandwidth",
@@ -503,6 +525,8 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
             Engine::Bounded(b) => self.skin_with(b, streams, out, true, false),
             #[cfg(not(target_arch = "wasm32"))]
             Engine::Parallel(b) => self.skin_with(b, streams, out, false, true),
+            Engine::Aos(b) => self.skin_aos(b, streams, out),
+            Engine::VertexBuffer(b) => self.skin_vertex_buffer(b, streams, out),
             Engine::NaiveGlam => self.naive_glam(streams, out),
             Engine::Bandwidth => self.bandwidth(streams, out),
             #[cfg(skinning_ozz_rs)]
@@ -623,6 +647,50 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
             .expect("benchmark inputs are valid");
     }
 
+    /// [`Engine::Aos`]: the scene's glam values in, `out.aos_*` out.
+    pub fn skin_aos(&self, b: Backend, streams: Streams, out: &mut Outputs) {
+        let mut input = AosInput::new(&self.aos_pos);
+        let mut output = AosOutput::new(&mut out.aos_pos);
+        if streams.normals() {
+            input = input.with_normals(&self.aos_nrm);
+            output = output.with_normals(&mut out.aos_nrm);
+        }
+        if streams.tangents() {
+            input = input.with_tangents(&self.aos_tan);
+            output = output.with_tangents(&mut out.aos_tan);
+        }
+        b.skin_aos(
+            &self.palette,
+            &self.influences.view(),
+            &input,
+            &mut output,
+            SkinOptions::default(),
+        )
+        .expect("benchmark inputs are valid");
+    }
+
+    /// [`Engine::VertexBuffer`]: the scene's planes in, `out.vertex_buffer` out.
+    pub fn skin_vertex_buffer(&self, b: Backend, streams: Streams, out: &mut Outputs) {
+        let layout = VertexLayout::packed(streams.normals(), streams.tangents());
+        let mut input = SkinInput::new(self.pos.planes());
+        if streams.normals() {
+            input = input.with_normals(self.nrm.planes());
+        }
+        if streams.tangents() {
+            input = input.with_tangents(self.tan.planes());
+        }
+        let bytes = &mut out.vertex_buffer[..self.n * layout.stride];
+        let mut output = VertexBufferOutput::new(bytes, layout);
+        b.skin_vertex_buffer(
+            &self.palette,
+            &self.influences.view(),
+            &input,
+            &mut output,
+            SkinOptions::default(),
+        )
+        .expect("benchmark inputs are valid");
+    }
+
     /// The loop a Rust user would write: AoS in and out, `Σ w·Mat4`, then transform.
     pub fn naive_glam(&self, streams: Streams, out: &mut Outputs) {
         let k = self.slots;
@@ -730,6 +798,29 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
                 }
                 for (g, w) in pairs {
                     assert!(back(g) == w, "{name} differs from the plain scalar call");
+                }
+            }
+            Engine::Aos(_) | Engine::VertexBuffer(_) => {
+                // Both keep the planar call's bits: compare vertex by vertex.
+                let layout = VertexLayout::packed(streams.normals(), streams.tangents());
+                let f = |v: usize, at: usize| {
+                    let o = v * layout.stride + at;
+                    f32::from_ne_bytes(got.vertex_buffer[o..o + 4].try_into().expect("4 bytes"))
+                };
+                let vb = matches!(engine, Engine::VertexBuffer(_));
+                let get3 = |aos: &[Vec3], v: usize, at: Option<usize>| match (vb, at) {
+                    (true, Some(at)) => [f(v, at), f(v, at + 4), f(v, at + 8)],
+                    _ => aos[v].to_array(),
+                };
+                let planes = |b: &Vec3Buffer, v: usize| [b.x()[v], b.y()[v], b.z()[v]];
+                for v in 0..self.n {
+                    let bits = |a: [f32; 3]| a.map(f32::to_bits);
+                    let p = get3(&got.aos_pos, v, Some(layout.position));
+                    assert_eq!(bits(p), bits(planes(&want.pos, v)), "{name} position {v}");
+                    if streams.normals() {
+                        let q = get3(&got.aos_nrm, v, layout.normal);
+                        assert_eq!(bits(q), bits(planes(&want.nrm, v)), "{name} normal {v}");
+                    }
                 }
             }
             Engine::NaiveGlam => {
