@@ -317,7 +317,7 @@ impl Backend {
         options: SkinOptions,
         runner: impl FnOnce(Token, Job<'_, J, W>) -> Option<Aabb>,
     ) -> Result<(), Error> {
-        let token = self.token().ok_or(Error::BackendUnavailable { backend: self.name() })?;
+        let token = self.token()?;
         run_validated(token, palette, influences, counts, input, output, options, runner)
     }
 }
@@ -611,7 +611,7 @@ fn is_compiled(b: Backend) -> bool {
 }
 
 fn is_available(b: Backend) -> bool {
-    b.token().is_some()
+    b.token().is_ok()
 }
 
 /// A backend found available: its proof token, so running it detects nothing again
@@ -634,9 +634,9 @@ pub(crate) enum Token {
 }
 
 impl Backend {
-    /// The backend's token, if it can run here.
-    pub(crate) fn token(self) -> Option<Token> {
-        match self {
+    /// The backend's token, or [`Error::BackendUnavailable`] if it cannot run here.
+    pub(crate) fn token(self) -> Result<Token, Error> {
+        let token = match self {
             Backend::Scalar => Some(Token::Scalar),
             #[cfg(target_arch = "x86_64")]
             Backend::Sse2 => x86_64::Sse2::new().map(Token::Sse2),
@@ -652,7 +652,8 @@ impl Backend {
             Backend::Portable => portable::Portable::new().map(Token::Portable),
             #[allow(unreachable_patterns)]
             _ => None,
-        }
+        };
+        token.ok_or(Error::BackendUnavailable { backend: self.name() })
     }
 }
 

@@ -109,10 +109,7 @@ impl Backend {
         chunk: Option<usize>,
     ) -> Result<(), BatchError> {
         use rayon::prelude::*;
-        let Some(token) = self.token() else {
-            let error = Error::BackendUnavailable { backend: self.name() };
-            return Err(BatchError { call: 0, error });
-        };
+        let token = self.token().map_err(|error| BatchError { call: 0, error })?;
         let chunk = chunk_size(chunk);
         let mut jobs = std::vec::Vec::with_capacity(calls.len());
         for (i, c) in calls.iter_mut().enumerate() {

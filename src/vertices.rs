@@ -665,7 +665,7 @@ impl Backend {
         output: &mut AosOutput<'_, V3, V4>,
         options: SkinOptions,
     ) -> Result<(), Error> {
-        let token = self.token().ok_or(Error::BackendUnavailable { backend: self.name() })?;
+        let token = self.token()?;
         staged(token, palette, influences, input, output, options)
     }
 
@@ -688,7 +688,7 @@ impl Backend {
         output: &mut VertexBufferOutput<'_>,
         options: SkinOptions,
     ) -> Result<(), Error> {
-        let token = self.token().ok_or(Error::BackendUnavailable { backend: self.name() })?;
+        let token = self.token()?;
         staged(token, palette, influences, input, output, options)
     }
 }

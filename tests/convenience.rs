@@ -8,21 +8,12 @@
 use glam::{Affine3A, Quat, Vec3, Vec3A, Vec4};
 use skinning::*;
 
-/// A deterministic generator (xorshift), so failures reproduce.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn f(&mut self) -> f32 {
-        (self.next() >> 40) as f32 / (1u64 << 24) as f32
-    }
-    fn v3(&mut self) -> Vec3 {
-        Vec3::new(self.f() * 4.0 - 2.0, self.f() * 4.0 - 2.0, self.f() * 4.0 - 2.0)
-    }
+#[path = "support/rng.rs"]
+mod rng;
+use rng::Rng;
+
+fn v3(r: &mut Rng) -> Vec3 {
+    Vec3::new(r.range(-2.0, 2.0), r.range(-2.0, 2.0), r.range(-2.0, 2.0))
 }
 
 const SIZES: [usize; 10] = [0, 1, 7, 15, 17, 255, 256, 257, 513, 1000];
@@ -42,8 +33,8 @@ fn case(n: usize, seed: u64) -> Case {
     let joint_count = 20;
     let palette = (0..joint_count)
         .map(|_| {
-            let q = Quat::from_scaled_axis(r.v3());
-            JointMatrix::from(Affine3A::from_rotation_translation(q, r.v3() * 3.0))
+            let q = Quat::from_scaled_axis(v3(&mut r));
+            JointMatrix::from(Affine3A::from_rotation_translation(q, v3(&mut r) * 3.0))
         })
         .collect();
     let mut weights = Vec::new();
@@ -55,9 +46,9 @@ fn case(n: usize, seed: u64) -> Case {
         joints.push(core::array::from_fn(|_| (r.next() % joint_count as u64) as u8));
     }
     Case {
-        pos: (0..n).map(|_| r.v3()).collect(),
-        nrm: (0..n).map(|_| r.v3().normalize_or(Vec3::Z)).collect(),
-        tan: (0..n).map(|_| r.v3().normalize_or(Vec3::X).extend(-1.0)).collect(),
+        pos: (0..n).map(|_| v3(&mut r)).collect(),
+        nrm: (0..n).map(|_| v3(&mut r).normalize_or(Vec3::Z)).collect(),
+        tan: (0..n).map(|_| v3(&mut r).normalize_or(Vec3::X).extend(-1.0)).collect(),
         joints,
         weights,
         palette,
@@ -341,7 +332,7 @@ fn any_influences_widen_mixed_sets_exactly() {
     let palette: Vec<JointMatrix> = (0..9)
         .map(|i| JointMatrix::from(Affine3A::from_translation(Vec3::splat(i as f32 * 0.5))))
         .collect();
-    let pos: Vec<Vec3> = (0..n).map(|_| r.v3()).collect();
+    let pos: Vec<Vec3> = (0..n).map(|_| v3(&mut r)).collect();
     let p = Vec3Buffer::from_vec3(&pos);
     for b in Backend::available() {
         let (mut o1, mut o2) = (Vec3Buffer::zeroed(n), Vec3Buffer::zeroed(n));
