@@ -15,7 +15,7 @@ use crate::bounds::Aabb;
 use crate::compact::CompactInfluences;
 use crate::error::{Error, Stream, check_len};
 use crate::job::Job;
-use crate::palette::JointMatrix;
+use crate::palette::{PaletteEntry, PaletteRef};
 use crate::streams::{
     AnyInfluences, Influences, InfluencesVisitor, JointIndex, MAX_INFLUENCES, Unorm8, Unorm16,
     Vec3Planes, Vec3PlanesMut, Vec4Planes, Vec4PlanesMut, Weight,
@@ -245,14 +245,15 @@ impl Backend {
     ///
     /// # Errors
     /// As [`skin`], plus [`Error::BackendUnavailable`]. On error nothing is written.
-    pub fn skin<J: JointIndex, W: Weight>(
+    pub fn skin<P: PaletteEntry, J: JointIndex, W: Weight>(
         self,
-        palette: &[JointMatrix],
+        palette: &[P],
         influences: &Influences<'_, J, W>,
         input: &SkinInput<'_>,
         output: &mut SkinOutput<'_>,
         options: SkinOptions,
     ) -> Result<(), Error> {
+        let palette = PaletteRef::of(palette);
         self.skin_counted(palette, influences, None, input, output, options, run_one)
     }
 
@@ -262,15 +263,16 @@ impl Backend {
     /// # Errors
     /// As [`skin_compact`], plus [`Error::BackendUnavailable`]. On error nothing is
     /// written.
-    pub fn skin_compact<J: JointIndex, W: Weight>(
+    pub fn skin_compact<P: PaletteEntry, J: JointIndex, W: Weight>(
         self,
-        palette: &[JointMatrix],
+        palette: &[P],
         influences: &CompactInfluences<'_, J, W>,
         input: &SkinInput<'_>,
         output: &mut SkinOutput<'_>,
         options: SkinOptions,
     ) -> Result<(), Error> {
         let (plain, counts) = (influences.influences(), Some(influences.counts()));
+        let palette = PaletteRef::of(palette);
         self.skin_counted(palette, plain, counts, input, output, options, run_one)
     }
 
@@ -279,22 +281,22 @@ impl Backend {
     ///
     /// # Errors
     /// As [`Backend::skin`].
-    pub fn skin_any(
+    pub fn skin_any<P: PaletteEntry>(
         self,
-        palette: &[JointMatrix],
+        palette: &[P],
         influences: &AnyInfluences<'_>,
         input: &SkinInput<'_>,
         output: &mut SkinOutput<'_>,
         options: SkinOptions,
     ) -> Result<(), Error> {
-        struct Call<'c, 'i, 'o> {
+        struct Call<'c, 'i, 'o, P> {
             backend: Backend,
-            palette: &'c [JointMatrix],
+            palette: &'c [P],
             input: &'c SkinInput<'i>,
             output: &'c mut SkinOutput<'o>,
             options: SkinOptions,
         }
-        impl InfluencesVisitor for Call<'_, '_, '_> {
+        impl<P: PaletteEntry> InfluencesVisitor for Call<'_, '_, '_, P> {
             type Output = Result<(), Error>;
             fn visit<J: JointIndex, W: Weight>(self, i: &Influences<'_, J, W>) -> Self::Output {
                 self.backend.skin(self.palette, i, self.input, self.output, self.options)
@@ -309,7 +311,7 @@ impl Backend {
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn skin_counted<J: JointIndex, W: Weight>(
         self,
-        palette: &[JointMatrix],
+        palette: PaletteRef<'_>,
         influences: &Influences<'_, J, W>,
         counts: Option<&[u8]>,
         input: &SkinInput<'_>,
@@ -443,8 +445,8 @@ impl core::fmt::Display for Backend {
 /// assert_eq!(oy, [0.0, 0.5, 1.0]);
 /// # Ok::<(), skinning::Error>(())
 /// ```
-pub fn skin<J: JointIndex, W: Weight>(
-    palette: &[JointMatrix],
+pub fn skin<P: PaletteEntry, J: JointIndex, W: Weight>(
+    palette: &[P],
     influences: &Influences<'_, J, W>,
     input: &SkinInput<'_>,
     output: &mut SkinOutput<'_>,
@@ -459,8 +461,8 @@ pub fn skin<J: JointIndex, W: Weight>(
 ///
 /// # Errors
 /// As [`skin`].
-pub fn skin_any(
-    palette: &[JointMatrix],
+pub fn skin_any<P: PaletteEntry>(
+    palette: &[P],
     influences: &AnyInfluences<'_>,
     input: &SkinInput<'_>,
     output: &mut SkinOutput<'_>,
@@ -503,8 +505,8 @@ pub fn skin_any(
 /// assert_eq!(ox, x);
 /// # Ok::<(), skinning::Error>(())
 /// ```
-pub fn skin_compact<J: JointIndex, W: Weight>(
-    palette: &[JointMatrix],
+pub fn skin_compact<P: PaletteEntry, J: JointIndex, W: Weight>(
+    palette: &[P],
     influences: &CompactInfluences<'_, J, W>,
     input: &SkinInput<'_>,
     output: &mut SkinOutput<'_>,
@@ -516,7 +518,7 @@ pub fn skin_compact<J: JointIndex, W: Weight>(
 /// Validates a call and bundles it into a [`Job`]. Every check happens here, before
 /// any output is touched.
 pub(crate) fn job<'a, J: JointIndex, W: Weight>(
-    palette: &'a [JointMatrix],
+    palette: PaletteRef<'a>,
     influences: &Influences<'a, J, W>,
     input: &SkinInput<'a>,
     output: &'a mut SkinOutput<'_>,
@@ -583,7 +585,7 @@ pub(crate) fn job<'a, J: JointIndex, W: Weight>(
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn run_validated<J: JointIndex, W: Weight>(
     token: Token,
-    palette: &[JointMatrix],
+    palette: PaletteRef<'_>,
     influences: &Influences<'_, J, W>,
     counts: Option<&[u8]>,
     input: &SkinInput<'_>,

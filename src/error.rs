@@ -137,6 +137,16 @@ pub enum Error {
         /// The weight found.
         value: f32,
     },
+    /// A skinning matrix cannot become a dual quaternion: its 3×3 part is more than
+    /// [`RIGID_TOLERANCE`](crate::dual_quat::RIGID_TOLERANCE) from a rotation (it scales,
+    /// shears or mirrors) or is not finite.
+    NotRigid {
+        /// The joint (palette index).
+        joint: usize,
+        /// [`DualQuat::rigid_deviation`](crate::DualQuat::rigid_deviation) of its matrix
+        /// (NaN if not finite).
+        deviation: f32,
+    },
     /// A vertex's weights do not sum to 1 within the requested tolerance.
     WeightSum {
         /// The vertex.
@@ -326,6 +336,10 @@ impl fmt::Display for Error {
                 write!(f, "vertex {vertex}: weights sum to {sum}, not 1")
             }
             Error::ZeroWeights { vertex } => write!(f, "vertex {vertex}: all weights are zero"),
+            Error::NotRigid { joint, deviation } => write!(
+                f,
+                "joint {joint}: skinning matrix is not a rotation and translation (deviation {deviation}), so it has no dual quaternion"
+            ),
             Error::ParentOrder { joint, parent } => write!(
                 f,
                 "joint {joint} has parent {parent}, which does not come before it (forward reference or cycle)"

@@ -7,13 +7,14 @@
 //! pass it through.
 
 use crate::bounds::Aabb;
-use crate::palette::JointMatrix;
+use crate::palette::PaletteRef;
 use crate::streams::{JointIndex, MAX_INFLUENCES, Weight};
 
 /// Everything one skinning call needs, already validated: all planes have length `len`,
 /// every joint is below `palette.len()`, `joints.len() == weights.len()` is in 1..=8.
 pub(crate) struct Job<'a, J, W> {
-    pub palette: &'a [JointMatrix],
+    /// Matrices (LBS) or dual quaternions (DQS): the method.
+    pub palette: PaletteRef<'a>,
     pub joints: [&'a [J]; MAX_INFLUENCES],
     pub weights: [&'a [W]; MAX_INFLUENCES],
     pub slots: usize,

@@ -41,7 +41,7 @@ use crate::bounds::Aabb;
 use crate::compact::GROUP;
 use crate::job::Job;
 use crate::lanes::{Gather, MAX_LANES, Simd};
-use crate::palette::JointMatrix;
+use crate::palette::{DualQuat, JointMatrix};
 use crate::streams::{JointIndex, MAX_INFLUENCES, Weight};
 
 /// The most slots a compacted job may have to run in one kernel call that switches slot
@@ -136,14 +136,14 @@ pub(crate) fn run<
 ) {
     let n = job.len;
     let full = n - n % S::LANES;
-    let (palette, opt) = (job.palette, Opt::of(job));
+    let (palette, opt) = (job.palette.matrices(), Opt::of(job));
     let mut boxed = Boxed::new(s, opt);
     {
         let p = &mut Planes::new(job);
         let mut at = 0;
         while at < full {
             let stop = boxed.stop(at, full);
-            blocks::<S, J, W, K, N, T>(s, palette, p, at, stop, opt);
+            lbs_blocks::<S, J, W, K, N, T>(s, palette, p, at, stop, opt);
             boxed.scan(s, p, at, stop);
             at = stop;
         }
@@ -173,7 +173,7 @@ pub(crate) fn run_compact<S: Simd, J: JointIndex, W: Weight, const N: bool, cons
 ) {
     let n = job.len;
     let full = n - n % S::LANES;
-    let (palette, opt, slots) = (job.palette, Opt::of(job), job.slots);
+    let (palette, opt, slots) = (job.palette.matrices(), Opt::of(job), job.slots);
     let counts = job.counts.take();
     let count = |at: usize| counts.map_or(slots, |c| group_count(c, at, n, slots));
     let mut boxed = Boxed::new(s, opt);
@@ -194,10 +194,10 @@ pub(crate) fn run_compact<S: Simd, J: JointIndex, W: Weight, const N: bool, cons
             while at < end {
                 let stop = boxed.stop(at, end);
                 match c {
-                    1 => blocks::<S, J, W, 1, N, T>(s, palette, p, at, stop, opt),
-                    2 => blocks::<S, J, W, 2, N, T>(s, palette, p, at, stop, opt),
-                    3 => blocks::<S, J, W, 3, N, T>(s, palette, p, at, stop, opt),
-                    _ => blocks::<S, J, W, COMPACT_SLOTS, N, T>(s, palette, p, at, stop, opt),
+                    1 => lbs_blocks::<S, J, W, 1, N, T>(s, palette, p, at, stop, opt),
+                    2 => lbs_blocks::<S, J, W, 2, N, T>(s, palette, p, at, stop, opt),
+                    3 => lbs_blocks::<S, J, W, 3, N, T>(s, palette, p, at, stop, opt),
+                    _ => lbs_blocks::<S, J, W, COMPACT_SLOTS, N, T>(s, palette, p, at, stop, opt),
                 }
                 boxed.scan(s, p, at, stop);
                 at = stop;
@@ -216,21 +216,105 @@ pub(crate) fn run_compact<S: Simd, J: JointIndex, W: Weight, const N: bool, cons
     }
 }
 
+/// A DQS job, plain or compacted, in one pass: the slot count is a run-time value per
+/// block (the job's, or the block's group's largest count), not a type parameter. A
+/// DQS slot is a transpose and a dozen lane operations, so a loop over slots costs
+/// little, and one instance per stream set serves every slot count: a sixth of LBS's
+/// instances (ARCHITECTURE.md). The partial last block goes to `tail` as a plain job
+/// with its group's count, as in [`run_compact`].
+#[inline(always)]
+pub(crate) fn run_dq<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: bool>(
+    s: S,
+    job: &mut Job<'_, J, W>,
+    tail: impl FnOnce(&mut Job<'_, J, W>),
+) {
+    let n = job.len;
+    let full = n - n % S::LANES;
+    let (palette, opt, slots) = (job.palette.dual_quats(), Opt::of(job), job.slots);
+    let counts = job.counts.take();
+    let count = |at: usize| counts.map_or(slots, |c| group_count(c, at - at % GROUP, n, slots));
+    let mut boxed = Boxed::new(s, opt);
+    {
+        let p = &mut Planes::new(job);
+        let mut at = 0;
+        while at < full {
+            let stop = boxed.stop(at, full);
+            dq_blocks::<S, J, W, N, T>(s, palette, p, at, stop, opt, count);
+            boxed.scan(s, p, at, stop);
+            at = stop;
+        }
+    }
+    job.merge_bounds(boxed.reduce(s));
+    if full < n {
+        let k = count(full);
+        let mut rest = job.suffix(full);
+        rest.slots = k;
+        tail(&mut rest);
+        let b = rest.bounds;
+        job.merge_bounds(b);
+    }
+}
+
 /// The full blocks `at..end` (`end − at` a multiple of `S::LANES`) with `K` slots.
 #[inline(always)]
-fn blocks<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
+fn lbs_blocks<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
     s: S,
     palette: &[JointMatrix],
     p: &mut Planes<'_, J, W>,
-    mut at: usize,
+    at: usize,
     end: usize,
     opt: Opt,
 ) {
     // Each plane re-sliced to `end`: the loop condition then proves every block's range
     // in bounds, and the per-block checks go.
+    let (pj, pw) = (p.joints, p.weights);
+    let joints: [&[J]; K] = core::array::from_fn(|k| &pj[k][..end]);
+    let weights: [&[W]; K] = core::array::from_fn(|k| &pw[k][..end]);
+    blocks::<S, J, W, N, T>(p, at, end, |r, io| {
+        let j: [&[J]; K] = core::array::from_fn(|k| &joints[k][r.clone()]);
+        let w: [&[W]; K] = core::array::from_fn(|k| &weights[k][r.clone()]);
+        let c = lbs_blend::<S, J, W, K>(s, palette, &j, &w);
+        if let Some(c) = c {
+            transform::<S, N, T>(s, &c, io, opt);
+        }
+    });
+}
+
+/// The full blocks `at..end` of a DQS job, each blending the slot count `slots(at)`
+/// (every block lies inside one [`GROUP`], so a compacted job's count is its group's).
+#[inline(always)]
+fn dq_blocks<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: bool>(
+    s: S,
+    palette: &[DualQuat],
+    p: &mut Planes<'_, J, W>,
+    at: usize,
+    end: usize,
+    opt: Opt,
+    slots: impl Fn(usize) -> usize,
+) {
+    let (pj, pw) = (p.joints, p.weights);
+    let joints: [&[J]; MAX_INFLUENCES] = pj.map(|q| q.get(..end).unwrap_or_default());
+    let weights: [&[W]; MAX_INFLUENCES] = pw.map(|q| q.get(..end).unwrap_or_default());
+    blocks::<S, J, W, N, T>(p, at, end, |r, io| {
+        let k = slots(r.start);
+        if let Some(c) = dq_blend::<S, J, W>(s, palette, &joints, &weights, k, r) {
+            transform::<S, N, T>(s, &c, io, opt);
+        }
+    });
+}
+
+/// Runs `body` on every full block `at..end` (`end − at` a multiple of `S::LANES`) with
+/// the block's range and its input and output planes.
+#[inline(always)]
+fn blocks<S: Simd, J, W, const N: bool, const T: bool>(
+    p: &mut Planes<'_, J, W>,
+    mut at: usize,
+    end: usize,
+    mut body: impl FnMut(core::ops::Range<usize>, &mut Io<'_, '_>),
+) {
+    // Each plane re-sliced to `end`: the loop condition then proves every block's range
+    // in bounds, and the per-block checks go.
     let l = S::LANES;
-    let joints: [&[J]; K] = core::array::from_fn(|k| &p.joints[k][..end]);
-    let weights: [&[W]; K] = core::array::from_fn(|k| &p.weights[k][..end]);
     let [px, py, pz] = p.pos.map(|q| &q[..end]);
     let [nx, ny, nz] = if N { p.nrm.map(|q| &q[..end]) } else { [&[][..]; 3] };
     let [tx, ty, tz, tw] = if T { p.tan.map(|q| &q[..end]) } else { [&[][..]; 4] };
@@ -265,9 +349,7 @@ fn blocks<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, cons
             },
             _a: core::marker::PhantomData,
         };
-        let j: [&[J]; K] = core::array::from_fn(|k| &joints[k][r.clone()]);
-        let w: [&[W]; K] = core::array::from_fn(|k| &weights[k][r.clone()]);
-        block::<S, J, W, K, N, T>(s, palette, &j, &w, &mut io, opt);
+        body(r, &mut io);
         at += l;
     }
 }
@@ -355,40 +437,44 @@ impl<S: Simd> Boxed<S> {
     }
 }
 
-/// One block of `S::LANES` vertices: blend, transpose, transform.
+/// A block's weights of one slot as `f32` lanes (step 1 of the contract).
 #[inline(always)]
-fn block<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
+fn weight_lanes<S: Simd, W: Weight>(s: S, w: &[W]) -> S::Wts {
+    let l = S::LANES;
+    let mut d = S::Wts::default();
+    if W::QUANTUM_MAX == 0 {
+        for (d, w) in d.as_mut().iter_mut().zip(&w[..l]) {
+            *d = w.to_f32();
+        }
+    } else {
+        // `q as f32 / MAX` as one vector conversion and one vector division per
+        // slot (LLVM left `to_f32` per lane as scalar `cvtsi2ss` + `divss`).
+        let mut q = [0i32; MAX_LANES];
+        for (q, w) in q.iter_mut().zip(&w[..l]) {
+            *q = w.quantum();
+        }
+        let max = s.load(&[W::QUANTUM_MAX as f32; MAX_LANES]);
+        s.store(s.div(s.convert_i32(&q), max), d.as_mut());
+    }
+    d
+}
+
+/// One block of `S::LANES` vertices, LBS: blend each vertex's matrix, transpose.
+/// `None` only for an empty palette (validation rules it out).
+#[inline(always)]
+fn lbs_blend<S: Simd, J: JointIndex, W: Weight, const K: usize>(
     s: S,
     palette: &[JointMatrix],
     joints: &[&[J]; K],
     weights: &[&[W]; K],
-    io: &mut Io<'_, '_>,
-    opt: Opt,
-) {
+) -> Option<[S::F; 12]> {
     // The block's joints, range-checked once per slot (see `Gather`), and its weights
     // as `f32` in a stack array (one vectorisable conversion per slot).
-    let l = S::LANES;
-    let Some(g) = Gather::<S, J, K>::new(palette, joints) else { return };
-    let mut wb = [S::Wts::default(); K];
-    for (d, w) in wb.iter_mut().zip(weights) {
-        if W::QUANTUM_MAX == 0 {
-            for (d, w) in d.as_mut().iter_mut().zip(&w[..l]) {
-                *d = w.to_f32();
-            }
-        } else {
-            // `q as f32 / MAX` as one vector conversion and one vector division per
-            // slot (LLVM left `to_f32` per lane as scalar `cvtsi2ss` + `divss`).
-            let mut q = [0i32; MAX_LANES];
-            for (q, w) in q.iter_mut().zip(&w[..l]) {
-                *q = w.quantum();
-            }
-            let max = s.load(&[W::QUANTUM_MAX as f32; MAX_LANES]);
-            s.store(s.div(s.convert_i32(&q), max), d.as_mut());
-        }
-    }
+    let g = Gather::<S, J, K>::new(palette, joints)?;
+    let wb: [S::Wts; K] = core::array::from_fn(|k| weight_lanes::<S, W>(s, weights[k]));
     // One slot whose weights are all exactly 1 (every normalised one-slot vertex):
     // `1·x == x` for every float, so skipping the scale gives the contract's bits.
-    let c = if K == 1 && wb[0].as_ref().iter().all(|&w| w == 1.0) {
+    Some(if K == 1 && wb[0].as_ref().iter().all(|&w| w == 1.0) {
         s.transpose(
             #[inline(always)]
             |i| s.gather(&g, 0, i),
@@ -406,8 +492,83 @@ fn block<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const
                 acc
             },
         )
-    };
+    })
+}
 
+/// One block of `S::LANES` vertices, DQS (the DQS contract, steps 2 and 3): each slot's
+/// dual quaternions transposed into lanes, blended with antipodality against slot 0,
+/// then turned into the rigid matrix of each lane. `None` only for an empty palette.
+#[inline(always)]
+fn dq_blend<S: Simd, J: JointIndex, W: Weight>(
+    s: S,
+    palette: &[DualQuat],
+    joints: &[&[J]; MAX_INFLUENCES],
+    weights: &[&[W]; MAX_INFLUENCES],
+    slots: usize,
+    r: core::ops::Range<usize>,
+) -> Option<[S::F; 12]> {
+    let slot = |k: usize| {
+        let g = Gather::<S, J, 1, DualQuat>::new(palette, &[&joints[k][r.clone()]])?;
+        Some((s.dq_transpose(&g), s.load(weight_lanes::<S, W>(s, &weights[k][r.clone()]).as_ref())))
+    };
+    let (q0, w0) = slot(0)?;
+    let mut b = q0.map(|c| s.mul(w0, c));
+    for k in 1..slots.min(MAX_INFLUENCES) {
+        let (q, w) = slot(k)?;
+        // Antipodality: `d < 0` as `−d > 0` (NaN: not flipped).
+        let d = s.add(
+            s.add(s.add(s.mul(q0[0], q[0]), s.mul(q0[1], q[1])), s.mul(q0[2], q[2])),
+            s.mul(q0[3], q[3]),
+        );
+        let w = s.select_positive(s.neg(d), s.neg(w), w);
+        for (b, q) in b.iter_mut().zip(q) {
+            *b = s.add(*b, s.mul(w, q));
+        }
+    }
+    Some(dq_matrix(s, b))
+}
+
+/// Step 3 of the DQS contract over lanes: the blended dual quaternion to the rows of
+/// its rigid matrix, exactly as [`crate::dual_quat`]'s scalar `blended_rows`.
+#[inline(always)]
+fn dq_matrix<S: Simd>(s: S, b: [S::F; 8]) -> [S::F; 12] {
+    let [x, y, z, w, dx, dy, dz, dw] = b;
+    let (add, sub, mul) = (|a, b| s.add(a, b), |a, b| s.sub(a, b), |a, b| s.mul(a, b));
+    let (xx, yy, zz, ww) = (mul(x, x), mul(y, y), mul(z, z), mul(w, w));
+    let n = add(add(add(xx, yy), zz), ww);
+    let f = s.div(s.splat(2.0), n);
+    let (xy, xz, yz) = (mul(x, y), mul(x, z), mul(y, z));
+    let (wx, wy, wz) = (mul(w, x), mul(w, y), mul(w, z));
+    let one = s.splat(1.0);
+    let t0 = mul(f, add(sub(mul(w, dx), mul(dw, x)), sub(mul(y, dz), mul(z, dy))));
+    let t1 = mul(f, add(sub(mul(w, dy), mul(dw, y)), sub(mul(z, dx), mul(x, dz))));
+    let t2 = mul(f, add(sub(mul(w, dz), mul(dw, z)), sub(mul(x, dy), mul(y, dx))));
+    [
+        sub(one, mul(f, add(yy, zz))),
+        mul(f, sub(xy, wz)),
+        mul(f, add(xz, wy)),
+        t0,
+        mul(f, add(xy, wz)),
+        sub(one, mul(f, add(xx, zz))),
+        mul(f, sub(yz, wx)),
+        t1,
+        mul(f, sub(xz, wy)),
+        mul(f, add(yz, wx)),
+        sub(one, mul(f, add(xx, yy))),
+        t2,
+    ]
+}
+
+/// A block's blended matrices `c` (12 lane vectors, row-major `[K | t]`) applied to its
+/// positions, normals and tangents (steps 3–6 of the contract; the same for both
+/// methods).
+#[inline(always)]
+fn transform<S: Simd, const N: bool, const T: bool>(
+    s: S,
+    c: &[S::F; 12],
+    io: &mut Io<'_, '_>,
+    opt: Opt,
+) {
     let (x, y, z) = (s.load(io.pos[0]), s.load(io.pos[1]), s.load(io.pos[2]));
     for r in 0..3 {
         let row = &c[4 * r..4 * r + 4];
@@ -416,14 +577,14 @@ fn block<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const
     }
     if N {
         let v = [s.load(io.nrm[0]), s.load(io.nrm[1]), s.load(io.nrm[2])];
-        let out = linear(s, &c, v, opt.renormalize);
+        let out = linear(s, c, v, opt.renormalize);
         for (o, d) in out.into_iter().zip(io.out_nrm.iter_mut()) {
             s.store(o, d);
         }
     }
     if T {
         let v = [s.load(io.tan[0]), s.load(io.tan[1]), s.load(io.tan[2])];
-        let out = linear(s, &c, v, opt.renormalize);
+        let out = linear(s, c, v, opt.renormalize);
         for (o, d) in out.into_iter().zip(io.out_tan.iter_mut()) {
             s.store(o, d);
         }

@@ -30,7 +30,7 @@
 //!
 //! [`Scalar`]: crate::backend::scalar::Scalar
 
-use crate::palette::JointMatrix;
+use crate::palette::{DualQuat, JointMatrix, PaletteEntry};
 
 /// The widest backend's lane count (AVX-512: 16 `f32`).
 pub(crate) const MAX_LANES: usize = 16;
@@ -63,6 +63,8 @@ pub(crate) trait Simd: Copy {
     }
     /// Lane-wise `a + b`.
     fn add(self, a: Self::F, b: Self::F) -> Self::F;
+    /// Lane-wise `a − b`.
+    fn sub(self, a: Self::F, b: Self::F) -> Self::F;
     /// Lane-wise `a · b`.
     fn mul(self, a: Self::F, b: Self::F) -> Self::F;
     /// Lane-wise `a / b` (IEEE division, not a reciprocal estimate).
@@ -76,6 +78,41 @@ pub(crate) trait Simd: Copy {
     fn min(self, x: Self::F, acc: Self::F) -> Self::F;
     /// Lane-wise `if x > acc { x } else { acc }` ([`crate::bounds::greater`]).
     fn max(self, x: Self::F, acc: Self::F) -> Self::F;
+
+    /// `v` in every lane.
+    #[inline(always)]
+    fn splat(self, v: f32) -> Self::F {
+        self.load(&[v; MAX_LANES])
+    }
+    /// Lane-wise `−a`, as `(−0) − a`: exactly the sign flip for every non-NaN `a`
+    /// (`(−0) − (+0) = −0`, `(−0) − (−0) = +0`).
+    #[inline(always)]
+    fn neg(self, a: Self::F) -> Self::F {
+        self.sub(self.splat(-0.0), a)
+    }
+
+    /// Slot 0's dual quaternions for a block, transposed: component `c` (`real` x, y,
+    /// z, w, then `dual` x, y, z, w) of lane `i`'s entry in lane `i` of result `c`.
+    /// The default copies each entry's eight floats into a stack array, bounds-checked,
+    /// and loads the eight rows; backends may override it with shuffles (moving bits
+    /// only, so the result is the same).
+    #[inline(always)]
+    fn dq_transpose<J: crate::streams::JointIndex>(
+        self,
+        g: &Gather<'_, Self, J, 1, DualQuat>,
+    ) -> [Self::F; 8] {
+        let mut t = [[0.0f32; MAX_LANES]; 8];
+        // Lane `i` of eight arrays.
+        #[allow(clippy::needless_range_loop)]
+        for i in 0..Self::LANES {
+            let q = g.matrix(0, i);
+            for c in 0..4 {
+                t[c][i] = q.real[c];
+                t[4 + c][i] = q.dual[c];
+            }
+        }
+        t.map(|r| self.load(&r))
+    }
 
     /// One palette matrix into registers.
     fn mat_load(self, m: &JointMatrix) -> Self::M;
@@ -105,13 +142,6 @@ pub(crate) trait Simd: Copy {
     fn transpose(self, f: impl FnMut(usize) -> Self::M) -> [Self::F; 12];
 }
 
-/// Size of one palette entry in bytes.
-#[cfg_attr(
-    not(any(target_arch = "x86_64", target_arch = "aarch64", target_feature = "simd128")),
-    allow(dead_code)
-)]
-pub(crate) const STRIDE: u32 = core::mem::size_of::<JointMatrix>() as u32;
-
 /// A block's joints, ready to address the palette: for each of `K` slots the block's
 /// `LANES` joint indices. When `S::UNCHECKED_GATHER`, **every index is guaranteed to lie
 /// inside `palette`**: the fields are private and [`Gather::new`] checks each slot's
@@ -129,8 +159,8 @@ pub(crate) const STRIDE: u32 = core::mem::size_of::<JointMatrix>() as u32;
 /// units, which are otherwise idle while the vector units blend (computing offsets
 /// with vector instructions and extracting them to addresses cost vector-unit
 /// shuffles instead; see ARCHITECTURE.md).
-pub(crate) struct Gather<'p, S, J, const K: usize> {
-    palette: &'p [JointMatrix],
+pub(crate) struct Gather<'p, S, J, const K: usize, E = JointMatrix> {
+    palette: &'p [E],
     joints: [&'p [J]; K],
     _s: core::marker::PhantomData<S>,
 }
@@ -138,11 +168,13 @@ pub(crate) struct Gather<'p, S, J, const K: usize> {
 /// Joint indices for a slot whose block failed the range check: joint 0 in every lane.
 static ZEROS: [u16; MAX_LANES] = [0; MAX_LANES];
 
-impl<'p, S: Simd, J: crate::streams::JointIndex, const K: usize> Gather<'p, S, J, K> {
+impl<'p, S: Simd, J: crate::streams::JointIndex, const K: usize, E: PaletteEntry>
+    Gather<'p, S, J, K, E>
+{
     /// The block's joints of each slot (each holds at least `S::LANES` entries), checked
     /// against the palette when `S::UNCHECKED_GATHER`; `None` for an empty palette.
     #[inline(always)]
-    pub(crate) fn new(palette: &'p [JointMatrix], joints: &[&'p [J]; K]) -> Option<Self> {
+    pub(crate) fn new(palette: &'p [E], joints: &[&'p [J]; K]) -> Option<Self> {
         let last = palette.len().checked_sub(1)?;
         let mut checked: [&'p [J]; K] = [&[]; K];
         for (c, j) in checked.iter_mut().zip(joints) {
@@ -163,7 +195,7 @@ impl<'p, S: Simd, J: crate::streams::JointIndex, const K: usize> Gather<'p, S, J
         allow(dead_code)
     )]
     #[inline(always)]
-    pub(crate) fn palette(&self) -> &'p [JointMatrix] {
+    pub(crate) fn palette(&self) -> &'p [E] {
         self.palette
     }
 
@@ -174,7 +206,7 @@ impl<'p, S: Simd, J: crate::streams::JointIndex, const K: usize> Gather<'p, S, J
     }
 
     /// Byte offset of slot `k`, lane `i` into the palette: always
-    /// `≤ 48 · (palette.len() − 1)`. Only backends with `UNCHECKED_GATHER` may ask
+    /// `≤ size_of::<E>() · (palette.len() − 1)`. Only backends with `UNCHECKED_GATHER` may ask
     /// (a compile-time check): for the others the block was not range-checked.
     #[cfg_attr(
         not(any(target_arch = "x86_64", target_arch = "aarch64", target_feature = "simd128")),
@@ -183,12 +215,12 @@ impl<'p, S: Simd, J: crate::streams::JointIndex, const K: usize> Gather<'p, S, J
     #[inline(always)]
     pub(crate) fn offset(&self, k: usize, i: usize) -> usize {
         const { assert!(S::UNCHECKED_GATHER) };
-        self.joint(k, i) * STRIDE as usize
+        self.joint(k, i) * core::mem::size_of::<E>()
     }
 
-    /// The matrix of slot `k`, lane `i` (bounds-checked).
+    /// The palette entry of slot `k`, lane `i` (bounds-checked).
     #[inline(always)]
-    pub(crate) fn matrix(&self, k: usize, i: usize) -> &'p JointMatrix {
+    pub(crate) fn matrix(&self, k: usize, i: usize) -> &'p E {
         &self.palette[self.joint(k, i)]
     }
 }

@@ -63,6 +63,7 @@ mod fmath;
 pub mod bounds;
 pub mod compact;
 pub mod contract;
+pub mod dual_quat;
 pub mod error;
 pub mod gltf;
 pub mod math;
@@ -97,10 +98,11 @@ pub use compact::{CompactInfluences, compact_into};
 pub use dispatch::{
     Backend, ParseBackendError, SkinInput, SkinOptions, SkinOutput, skin, skin_any, skin_compact,
 };
+pub use dual_quat::{DualQuat, RIGID_TOLERANCE, dual_quats_from_matrices};
 pub use error::{Error, Stream};
 #[cfg(feature = "alloc")]
 pub use mesh::{Mesh, SkinnedVertices};
-pub use palette::JointMatrix;
+pub use palette::{JointMatrix, PaletteEntry};
 #[cfg(feature = "rayon")]
 pub use parallel::{BatchError, DEFAULT_CHUNK, SkinCall, par_skin};
 #[cfg(feature = "alloc")]

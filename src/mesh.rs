@@ -23,7 +23,7 @@
 use crate::bounds::Aabb;
 use crate::dispatch::{Backend, SkinInput, SkinOptions, SkinOutput};
 use crate::error::{Error, Stream, check_len};
-use crate::palette::JointMatrix;
+use crate::palette::PaletteEntry;
 use crate::streams::{AnyInfluenceBuffer, AnyInfluences, Vec3Buffer, Vec4Buffer};
 use crate::vertices::{Vec3Like, Vec4Like, VertexBufferOutput};
 
@@ -128,9 +128,9 @@ impl Mesh {
     /// # Errors
     /// [`Error::PaletteTooShort`]; [`Error::LengthMismatch`] or [`Error::MissingInput`]
     /// only when `out` was made for another mesh. Nothing is written on error.
-    pub fn skin(
+    pub fn skin<P: PaletteEntry>(
         &self,
-        palette: &[JointMatrix],
+        palette: &[P],
         out: &mut SkinnedVertices,
         options: SkinOptions,
     ) -> Result<(), Error> {
@@ -141,10 +141,10 @@ impl Mesh {
     ///
     /// # Errors
     /// As [`Mesh::skin`], plus [`Error::BackendUnavailable`].
-    pub fn skin_with(
+    pub fn skin_with<P: PaletteEntry>(
         &self,
         backend: Backend,
-        palette: &[JointMatrix],
+        palette: &[P],
         out: &mut SkinnedVertices,
         options: SkinOptions,
     ) -> Result<(), Error> {
@@ -162,9 +162,9 @@ impl Mesh {
     ///
     /// # Errors
     /// As [`crate::skin_vertex_buffer`].
-    pub fn skin_vertex_buffer(
+    pub fn skin_vertex_buffer<P: PaletteEntry>(
         &self,
-        palette: &[JointMatrix],
+        palette: &[P],
         out: &mut VertexBufferOutput<'_>,
         options: SkinOptions,
     ) -> Result<(), Error> {

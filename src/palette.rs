@@ -6,6 +6,8 @@
 
 use glam::{Affine3A, Mat3A, Mat4, Vec3A, Vec4};
 
+pub use crate::dual_quat::DualQuat;
+
 /// One joint's skinning matrix K = C·B⁻¹: the affine map from bind (rest) space to posed
 /// model space, stored as three rows of `[m0, m1, m2, t]`.
 ///
@@ -135,6 +137,81 @@ impl JointMatrix {
     pub fn from_mat4_affine(m: &Mat4) -> Self {
         let r = |i: usize| [m.x_axis[i], m.y_axis[i], m.z_axis[i], m.w_axis[i]];
         Self { rows: [r(0), r(1), r(2)] }
+    }
+}
+
+/// A palette element: [`JointMatrix`] for linear blend skinning, [`DualQuat`] for dual
+/// quaternion skinning. Every skinning entry point takes `&[P]` for either, so switching
+/// method is switching the palette passed in; influences, streams and options stay.
+///
+/// Sealed: the kernel has one code path per element type.
+pub trait PaletteEntry: sealed::Sealed + bytemuck::Pod {}
+
+impl PaletteEntry for JointMatrix {}
+impl PaletteEntry for DualQuat {}
+
+pub(crate) use sealed::PaletteRef;
+
+mod sealed {
+    use super::{DualQuat, JointMatrix, PaletteEntry};
+
+    /// Seals [`PaletteEntry`](super::PaletteEntry) and turns a typed palette into the
+    /// kernel's [`PaletteRef`]. Public in a private module: unnameable outside the crate.
+    pub trait Sealed: Sized {
+        /// The palette as the kernel sees it.
+        fn palette(p: &[Self]) -> PaletteRef<'_>;
+    }
+    impl Sealed for JointMatrix {
+        fn palette(p: &[Self]) -> PaletteRef<'_> {
+            PaletteRef::Matrices(p)
+        }
+    }
+    impl Sealed for DualQuat {
+        fn palette(p: &[Self]) -> PaletteRef<'_> {
+            PaletteRef::DualQuats(p)
+        }
+    }
+
+    /// A palette of either element type, as a validated job carries it: the method is
+    /// chosen by one match per call (`crate::backend::select`).
+    #[derive(Clone, Copy, Debug)]
+    pub enum PaletteRef<'a> {
+        /// Linear blend skinning.
+        Matrices(&'a [JointMatrix]),
+        /// Dual quaternion skinning.
+        DualQuats(&'a [DualQuat]),
+    }
+
+    impl<'a> PaletteRef<'a> {
+        /// The palette of a typed slice.
+        pub(crate) fn of<P: PaletteEntry>(p: &'a [P]) -> Self {
+            P::palette(p)
+        }
+
+        /// Number of joints.
+        pub(crate) fn len(self) -> usize {
+            match self {
+                PaletteRef::Matrices(p) => p.len(),
+                PaletteRef::DualQuats(p) => p.len(),
+            }
+        }
+
+        /// The matrices of an LBS palette (empty for a DQS one: the kernel then writes
+        /// nothing, and `select` never sends a DQS job there).
+        pub(crate) fn matrices(self) -> &'a [JointMatrix] {
+            match self {
+                PaletteRef::Matrices(p) => p,
+                PaletteRef::DualQuats(_) => &[],
+            }
+        }
+
+        /// The dual quaternions of a DQS palette (empty for an LBS one).
+        pub(crate) fn dual_quats(self) -> &'a [DualQuat] {
+            match self {
+                PaletteRef::DualQuats(p) => p,
+                PaletteRef::Matrices(_) => &[],
+            }
+        }
     }
 }
 

@@ -18,7 +18,7 @@ use crate::compact::{CompactInfluences, GROUP};
 use crate::dispatch::{Backend, SkinInput, SkinOptions, SkinOutput, Token, job, run_one};
 use crate::error::Error;
 use crate::job::Job;
-use crate::palette::JointMatrix;
+use crate::palette::{JointMatrix, PaletteEntry, PaletteRef};
 use crate::streams::{Influences, JointIndex, Weight};
 
 /// Vertices per chunk when the caller gives none: large enough that rayon's cost per
@@ -26,11 +26,12 @@ use crate::streams::{Influences, JointIndex, Weight};
 /// balance two to sixteen cores at 100k vertices (BENCHMARKS.md, threads).
 pub const DEFAULT_CHUNK: usize = 16 * 1024;
 
-/// One call of a batch ([`Backend::par_skin_batch`]): a mesh with its palette.
+/// One call of a batch ([`Backend::par_skin_batch`]): a mesh with its palette
+/// (matrices for LBS, [`DualQuat`](crate::DualQuat)s for DQS).
 #[derive(Debug)]
-pub struct SkinCall<'a, J, W> {
+pub struct SkinCall<'a, J, W, P = JointMatrix> {
     /// The mesh's palette.
-    pub palette: &'a [JointMatrix],
+    pub palette: &'a [P],
     /// The mesh's influences.
     pub influences: Influences<'a, J, W>,
     /// The mesh's bind-pose streams.
@@ -64,9 +65,9 @@ impl Backend {
     ///
     /// # Errors
     /// As [`Backend::skin`].
-    pub fn par_skin<J: JointIndex, W: Weight>(
+    pub fn par_skin<P: PaletteEntry, J: JointIndex, W: Weight>(
         self,
-        palette: &[JointMatrix],
+        palette: &[P],
         influences: &Influences<'_, J, W>,
         input: &SkinInput<'_>,
         output: &mut SkinOutput<'_>,
@@ -74,6 +75,7 @@ impl Backend {
         chunk: Option<usize>,
     ) -> Result<(), Error> {
         let split = |b, job: Job<'_, J, W>| par_run(b, job, chunk_size(chunk));
+        let palette = PaletteRef::of(palette);
         self.skin_counted(palette, influences, None, input, output, options, split)
     }
 
@@ -81,9 +83,9 @@ impl Backend {
     ///
     /// # Errors
     /// As [`Backend::skin_compact`].
-    pub fn par_skin_compact<J: JointIndex, W: Weight>(
+    pub fn par_skin_compact<P: PaletteEntry, J: JointIndex, W: Weight>(
         self,
-        palette: &[JointMatrix],
+        palette: &[P],
         influences: &CompactInfluences<'_, J, W>,
         input: &SkinInput<'_>,
         output: &mut SkinOutput<'_>,
@@ -92,6 +94,7 @@ impl Backend {
     ) -> Result<(), Error> {
         let (plain, counts) = (influences.influences(), Some(influences.counts()));
         let split = |b, job: Job<'_, J, W>| par_run(b, job, chunk_size(chunk));
+        let palette = PaletteRef::of(palette);
         self.skin_counted(palette, plain, counts, input, output, options, split)
     }
 
@@ -102,9 +105,9 @@ impl Backend {
     /// # Errors
     /// [`BatchError`] naming the first call that fails [`Backend::skin`]'s checks (or
     /// [`Error::BackendUnavailable`] as call 0); nothing is written then.
-    pub fn par_skin_batch<J: JointIndex, W: Weight>(
+    pub fn par_skin_batch<P: PaletteEntry, J: JointIndex, W: Weight>(
         self,
-        calls: &mut [SkinCall<'_, J, W>],
+        calls: &mut [SkinCall<'_, J, W, P>],
         options: SkinOptions,
         chunk: Option<usize>,
     ) -> Result<(), BatchError> {
@@ -113,7 +116,7 @@ impl Backend {
         let chunk = chunk_size(chunk);
         let mut jobs = std::vec::Vec::with_capacity(calls.len());
         for (i, c) in calls.iter_mut().enumerate() {
-            let j = job(c.palette, &c.influences, &c.input, &mut c.output, options)
+            let j = job(PaletteRef::of(c.palette), &c.influences, &c.input, &mut c.output, options)
                 .map_err(|error| BatchError { call: i, error })?;
             jobs.push(j);
         }
@@ -154,8 +157,8 @@ fn par_run<J: JointIndex, W: Weight>(t: Token, job: Job<'_, J, W>, chunk: usize)
 ///
 /// # Errors
 /// As [`crate::skin`].
-pub fn par_skin<J: JointIndex, W: Weight>(
-    palette: &[JointMatrix],
+pub fn par_skin<P: PaletteEntry, J: JointIndex, W: Weight>(
+    palette: &[P],
     influences: &Influences<'_, J, W>,
     input: &SkinInput<'_>,
     output: &mut SkinOutput<'_>,

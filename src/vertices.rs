@@ -19,7 +19,7 @@ use crate::bounds::Aabb;
 use crate::compact::CompactInfluences;
 use crate::dispatch::{Backend, SkinInput, SkinOptions, SkinOutput, Token, run_one, run_validated};
 use crate::error::{Error, Stream, check_at_least, check_len};
-use crate::palette::JointMatrix;
+use crate::palette::{PaletteEntry, PaletteRef};
 use crate::streams::{
     AnyInfluences, Influences, InfluencesVisitor, JointIndex, Vec3Planes, Vec3PlanesMut,
     Vec4Planes, Vec4PlanesMut, Weight,
@@ -44,7 +44,7 @@ mod sealed {
         fn run(
             &self,
             token: Token,
-            palette: &[JointMatrix],
+            palette: PaletteRef<'_>,
             r: Range<usize>,
             input: &SkinInput<'_>,
             output: &mut SkinOutput<'_>,
@@ -506,7 +506,7 @@ impl<J: JointIndex, W: Weight> sealed::RunRange for Influences<'_, J, W> {
     fn run(
         &self,
         token: Token,
-        palette: &[JointMatrix],
+        palette: PaletteRef<'_>,
         r: Range<usize>,
         input: &SkinInput<'_>,
         output: &mut SkinOutput<'_>,
@@ -528,7 +528,7 @@ impl<J: JointIndex, W: Weight> sealed::RunRange for CompactInfluences<'_, J, W> 
     fn run(
         &self,
         token: Token,
-        palette: &[JointMatrix],
+        palette: PaletteRef<'_>,
         r: Range<usize>,
         input: &SkinInput<'_>,
         output: &mut SkinOutput<'_>,
@@ -553,7 +553,7 @@ impl sealed::RunRange for AnyInfluences<'_> {
     fn run(
         &self,
         token: Token,
-        palette: &[JointMatrix],
+        palette: PaletteRef<'_>,
         r: Range<usize>,
         input: &SkinInput<'_>,
         output: &mut SkinOutput<'_>,
@@ -561,7 +561,7 @@ impl sealed::RunRange for AnyInfluences<'_> {
     ) -> Result<(), Error> {
         struct V<'c, 'i, 'o> {
             token: Token,
-            palette: &'c [JointMatrix],
+            palette: PaletteRef<'c>,
             r: Range<usize>,
             input: &'c SkinInput<'i>,
             output: &'c mut SkinOutput<'o>,
@@ -588,7 +588,7 @@ impl sealed::RunRange for AnyInfluences<'_> {
 /// Validates once, then skins run by run. Nothing is written on error.
 fn staged(
     token: Token,
-    palette: &[JointMatrix],
+    palette: PaletteRef<'_>,
     influences: &impl SkinInfluences,
     input: &impl Source,
     output: &mut impl Sink,
@@ -657,16 +657,16 @@ impl Backend {
     /// [`Error::BackendUnavailable`], then [`Error::LengthMismatch`] for the inputs and
     /// the outputs, [`Error::MissingInput`] and [`Error::PaletteTooShort`]. Nothing is
     /// written on error.
-    pub fn skin_aos<V3: Vec3Like, V4: Vec4Like>(
+    pub fn skin_aos<P: PaletteEntry, V3: Vec3Like, V4: Vec4Like>(
         self,
-        palette: &[JointMatrix],
+        palette: &[P],
         influences: &impl SkinInfluences,
         input: &AosInput<'_, V3, V4>,
         output: &mut AosOutput<'_, V3, V4>,
         options: SkinOptions,
     ) -> Result<(), Error> {
         let token = self.token()?;
-        staged(token, palette, influences, input, output, options)
+        staged(token, PaletteRef::of(palette), influences, input, output, options)
     }
 
     /// Skins planar streams into an interleaved vertex buffer (a GPU upload), writing the
@@ -680,16 +680,16 @@ impl Backend {
     /// shorter than `vertices × stride`; [`Error::MissingInput`] for a normal or tangent
     /// attribute without its input; [`Error::PaletteTooShort`]. Nothing is written on
     /// error.
-    pub fn skin_vertex_buffer(
+    pub fn skin_vertex_buffer<P: PaletteEntry>(
         self,
-        palette: &[JointMatrix],
+        palette: &[P],
         influences: &impl SkinInfluences,
         input: &SkinInput<'_>,
         output: &mut VertexBufferOutput<'_>,
         options: SkinOptions,
     ) -> Result<(), Error> {
         let token = self.token()?;
-        staged(token, palette, influences, input, output, options)
+        staged(token, PaletteRef::of(palette), influences, input, output, options)
     }
 }
 
@@ -710,8 +710,8 @@ impl Backend {
 ///
 /// # Errors
 /// As [`Backend::skin_aos`].
-pub fn skin_aos<V3: Vec3Like, V4: Vec4Like>(
-    palette: &[JointMatrix],
+pub fn skin_aos<P: PaletteEntry, V3: Vec3Like, V4: Vec4Like>(
+    palette: &[P],
     influences: &impl SkinInfluences,
     input: &AosInput<'_, V3, V4>,
     output: &mut AosOutput<'_, V3, V4>,
@@ -725,8 +725,8 @@ pub fn skin_aos<V3: Vec3Like, V4: Vec4Like>(
 ///
 /// # Errors
 /// As [`Backend::skin_vertex_buffer`].
-pub fn skin_vertex_buffer(
-    palette: &[JointMatrix],
+pub fn skin_vertex_buffer<P: PaletteEntry>(
+    palette: &[P],
     influences: &impl SkinInfluences,
     input: &SkinInput<'_>,
     output: &mut VertexBufferOutput<'_>,

@@ -67,6 +67,9 @@ struct Case {
     /// Two cut points (each taken modulo `n + 1`): the call is also skinned as the
     /// three pieces between them, through sub-range views, each with a box of its own.
     cuts: [usize; 2],
+    /// Dual quaternion skinning: the palette is each entry's first eight values as a
+    /// [`DualQuat`] (any values: the contract holds for every input, unit or not).
+    dqs: bool,
 }
 
 /// A float of one of the [`value`] classes, from integers: `class` picks the class,
@@ -204,8 +207,14 @@ fn case() -> impl Strategy<Value = Case> {
                 unit_slot0: flags.1,
                 bounds: more.0,
                 cuts: more.1,
+                dqs: false,
             }
         })
+}
+
+/// [`case`] for dual quaternion skinning.
+fn dq_case() -> impl Strategy<Value = Case> {
+    case().prop_map(|c| Case { dqs: true, ..c })
 }
 
 /// splitmix64: a small, fast generator for the entries of seeded palettes.
@@ -295,6 +304,8 @@ fn at<T: Copy>(offset: usize, filler: T, items: impl Iterator<Item = T>) -> Vec<
 /// The typed inputs of one case, each plane in a buffer of its own at its own offset.
 struct Inputs<J, W> {
     palette: Vec<JointMatrix>,
+    /// The same entries' first eight values as dual quaternions (DQS cases).
+    dq_palette: Vec<DualQuat>,
     joints: Vec<Vec<J>>,
     weights: Vec<Vec<W>>,
     planes: Vec<Vec<f32>>,
@@ -305,8 +316,17 @@ impl<J: TestJoint, W: TestWeight> Inputs<J, W> {
         let n = c.n;
         let slot = |k: usize| k * n..(k + 1) * n;
         let off = &c.influence_offsets;
+        let matrices = palette(&c.palette);
+        let dq_palette = matrices
+            .iter()
+            .map(|m| {
+                let e = m.to_array();
+                DualQuat { real: [e[0], e[1], e[2], e[3]], dual: [e[4], e[5], e[6], e[7]] }
+            })
+            .collect();
         Self {
-            palette: palette(&c.palette),
+            palette: matrices,
+            dq_palette,
             joints: (0..c.slots)
                 .map(|k| at(off[k], J::FILLER, c.joints[slot(k)].iter().map(|&j| J::from_u16(j))))
                 .collect(),
@@ -352,7 +372,11 @@ impl<J: TestJoint, W: TestWeight> Inputs<J, W> {
             tangents: c.tangents.then(|| [p(6), p(7), p(8), p(9)]),
         };
         let (jp, wp) = (self.joint_planes(c), self.weight_planes(c));
-        model::skin(&self.palette, &jp, &wp, &input, c.renormalize).into_planes()
+        if c.dqs {
+            model::skin_dq(&self.dq_palette, &jp, &wp, &input, c.renormalize).into_planes()
+        } else {
+            model::skin(&self.palette, &jp, &wp, &input, c.renormalize).into_planes()
+        }
     }
 
     /// Skins with `backend` into sentinel-filled buffers, each output plane at its own
@@ -394,7 +418,11 @@ impl<J: TestJoint, W: TestWeight> Inputs<J, W> {
                 if c.bounds {
                     output = output.with_bounds(&mut b);
                 }
-                backend.skin(&self.palette, &infl, &input, &mut output, opts).unwrap();
+                if c.dqs {
+                    backend.skin(&self.dq_palette, &infl, &input, &mut output, opts).unwrap();
+                } else {
+                    backend.skin(&self.palette, &infl, &input, &mut output, opts).unwrap();
+                }
                 bounds = c.bounds.then_some(b);
             } else {
                 let mut merged = Aabb::EMPTY;
@@ -405,7 +433,11 @@ impl<J: TestJoint, W: TestWeight> Inputs<J, W> {
                     let mut b = Aabb { min: Vec3::NAN, max: Vec3::NAN };
                     let mut piece = piece.with_bounds(&mut b);
                     let (pi, pin) = (infl.slice(from..to).unwrap(), input.slice(from..to).unwrap());
-                    backend.skin(&self.palette, &pi, &pin, &mut piece, opts).unwrap();
+                    if c.dqs {
+                        backend.skin(&self.dq_palette, &pi, &pin, &mut piece, opts).unwrap();
+                    } else {
+                        backend.skin(&self.palette, &pi, &pin, &mut piece, opts).unwrap();
+                    }
                     merged = merged.merge(b);
                     (rest, from) = (tail, to);
                 }
@@ -555,7 +587,7 @@ fn check_typed<J: TestJoint, W: TestWeight>(
 
 /// Palettes with NaN, ±inf, signed zeros and huge entries, reached with zero and
 /// non-zero weights, for `backend` against its reference (see [`check`]).
-fn check_non_finite_palettes(backend: Backend) {
+fn check_non_finite_palettes(backend: Backend, dqs: bool) {
     let specials = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 0.0, -0.0, 1e38];
     for (s, &v) in specials.iter().enumerate() {
         let mut entries = vec![[0.5f32; 12]; 3];
@@ -583,9 +615,10 @@ fn check_non_finite_palettes(backend: Backend) {
                     unit_slot0: None,
                     bounds: true,
                     cuts: [n / 2, n / 3 + 1],
+                    dqs,
                 };
                 if let Err(e) = check(backend, &c) {
-                    panic!("special {v}, n = {n}, types {types:?}: {e}");
+                    panic!("special {v}, n = {n}, types {types:?}, dqs {dqs}: {e}");
                 }
             }
         }
@@ -617,7 +650,15 @@ mod scalar {
 
     #[test]
     fn non_finite_palette_entries_match_contract_model() {
-        check_non_finite_palettes(Backend::Scalar);
+        check_non_finite_palettes(Backend::Scalar, false);
+        check_non_finite_palettes(Backend::Scalar, true);
+    }
+
+    #[test]
+    fn dqs_matches_contract_model() {
+        proptest!(config(), |(c in dq_case())| {
+            check(Backend::Scalar, &c)?;
+        });
     }
 }
 
@@ -646,9 +687,20 @@ macro_rules! backend_tests {
             }
 
             #[test]
+            fn dqs_bit_identical_to_scalar() {
+                if !available() {
+                    return;
+                }
+                proptest!(config(), |(c in dq_case())| {
+                    check($backend, &c)?;
+                });
+            }
+
+            #[test]
             fn non_finite_palette_entries_agree() {
                 if available() {
-                    check_non_finite_palettes($backend);
+                    check_non_finite_palettes($backend, false);
+                    check_non_finite_palettes($backend, true);
                 }
             }
         }

@@ -1120,7 +1120,8 @@ fn backend_unavailable() {
             let empty =
                 Influences::<u8, f32>::new(&[&[]], &[&[]], 0, WeightSumPolicy::DEFAULT).unwrap();
             let mut none = Outputs::all(0);
-            let r = b.skin(&[], &empty, &Inputs::all(0).view(), &mut none.view(), o);
+            let r =
+                b.skin(&[] as &[JointMatrix], &empty, &Inputs::all(0).view(), &mut none.view(), o);
             assert_eq!(r, Err(Error::BackendUnavailable { backend: b.name() }), "{b}");
             none.assert_untouched(b.name());
         }

@@ -242,7 +242,10 @@ fn empty_input_is_valid_and_writes_nothing() {
     let input = SkinInput::new(Vec3Planes::new(&e, &e, &e).unwrap());
     let mut output = SkinOutput::new(Vec3PlanesMut::new(&mut a, &mut b, &mut c).unwrap());
     for be in Backend::available() {
-        assert_eq!(be.skin(&[], &infl, &input, &mut output, SkinOptions::default()), Ok(()));
+        assert_eq!(
+            be.skin(&[] as &[JointMatrix], &infl, &input, &mut output, SkinOptions::default()),
+            Ok(())
+        );
     }
 }
 

@@ -26,6 +26,7 @@ pub(crate) mod portable;
 use crate::compact::GROUP;
 use crate::job::Job;
 use crate::kernel::{COMPACT_SLOTS, group_count};
+use crate::palette::PaletteRef;
 use crate::streams::{JointIndex, Weight};
 
 /// A backend's monomorphised entry point: `call::<…, K, N, T>` runs the kernel for K
@@ -42,6 +43,12 @@ pub(crate) trait Entry: Copy {
         self,
         job: &mut Job<'_, J, W>,
     );
+
+    /// A DQS job, plain or compacted, any slot count ([`run_dq`](crate::kernel::run_dq)).
+    fn call_dq<J: JointIndex, W: Weight, const N: bool, const T: bool>(
+        self,
+        job: &mut Job<'_, J, W>,
+    );
 }
 
 /// Runs a job: a plain one through the instance for its slot count and streams (one
@@ -55,7 +62,13 @@ pub(crate) trait Entry: Copy {
 /// slots. Either way every group starts on a multiple of [`GROUP`], a multiple of every
 /// backend's block, so the slots each vertex blends are the same on every backend: the
 /// bits are too.
+///
+/// A DQS job (a dual quaternion palette) runs through its one instance per stream set,
+/// which reads the counts itself, group by group alike.
 pub(crate) fn select<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W>) {
+    if let PaletteRef::DualQuats(_) = job.palette {
+        return select_dq(e, job);
+    }
     // Up to `COMPACT_SLOTS`, `select_plain` reaches `run_compact`, which reads the counts.
     let counts = match job.counts {
         Some(c) if job.slots > COMPACT_SLOTS => c,
@@ -82,6 +95,16 @@ pub(crate) fn select<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_,
         let b = run.bounds;
         job.merge_bounds(b);
         (at, k) = (end, next);
+    }
+}
+
+/// Picks the DQS instance for a job's streams.
+fn select_dq<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W>) {
+    match (job.nrm.is_some(), job.tan.is_some()) {
+        (false, false) => e.call_dq::<J, W, false, false>(job),
+        (false, true) => tangents_as_normals(job, |job| select_dq(e, job)),
+        (true, false) => e.call_dq::<J, W, true, false>(job),
+        (true, true) => e.call_dq::<J, W, true, true>(job),
     }
 }
 
@@ -169,6 +192,15 @@ macro_rules! token_entry {
                 // SAFETY: as for `call`.
                 unsafe { entry_compact::<J, W, N, T>(self, job) }
             }
+
+            #[inline]
+            fn call_dq<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const N: bool, const T: bool>(
+                self,
+                job: &mut $crate::job::Job<'_, J, W>,
+            ) {
+                // SAFETY: as for `call`.
+                unsafe { entry_dq::<J, W, N, T>(self, job) }
+            }
         }
         $crate::backend::token_entry!(@instances $token, $tail, #[target_feature(enable = $f)]);
     };
@@ -188,6 +220,14 @@ macro_rules! token_entry {
                 job: &mut $crate::job::Job<'_, J, W>,
             ) {
                 entry_compact::<J, W, N, T>(self, job);
+            }
+
+            #[inline]
+            fn call_dq<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const N: bool, const T: bool>(
+                self,
+                job: &mut $crate::job::Job<'_, J, W>,
+            ) {
+                entry_dq::<J, W, N, T>(self, job);
             }
         }
         $crate::backend::token_entry!(@instances $token, $tail);
@@ -217,6 +257,15 @@ macro_rules! token_entry {
             job: &mut $crate::job::Job<'_, J, W>,
         ) {
             $crate::kernel::run_compact::<$token, J, W, N, T>(s, job, $tail);
+        }
+
+        /// The DQS instance ([`crate::kernel::run_dq`]).
+        $(#[$attr])?
+        fn entry_dq<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const N: bool, const T: bool>(
+            s: $token,
+            job: &mut $crate::job::Job<'_, J, W>,
+        ) {
+            $crate::kernel::run_dq::<$token, J, W, N, T>(s, job, $tail);
         }
     };
 }

@@ -81,6 +81,10 @@ impl lanes::Simd for Portable {
         a + b
     }
     #[inline(always)]
+    fn sub(self, a: F8, b: F8) -> F8 {
+        a - b
+    }
+    #[inline(always)]
     fn mul(self, a: F8, b: F8) -> F8 {
         a * b
     }

@@ -49,6 +49,10 @@ impl Simd for Scalar {
         a + b
     }
     #[inline(always)]
+    fn sub(self, a: f32, b: f32) -> f32 {
+        a - b
+    }
+    #[inline(always)]
     fn mul(self, a: f32, b: f32) -> f32 {
         a * b
     }

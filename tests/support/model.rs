@@ -13,7 +13,7 @@
 //! aarch64 under qemu, wasm32 under Node, miri), so it uses `std` and `skinning` only.
 #![allow(dead_code)]
 
-use skinning::{Error, JointMatrix, Stream, Unorm8, Unorm16, WeightSumPolicy};
+use skinning::{DualQuat, Error, JointMatrix, Stream, Unorm8, Unorm16, WeightSumPolicy};
 
 /// A joint index type as the docs define it: an unsigned integer naming a palette entry.
 pub trait ModelJoint: Copy {
@@ -172,6 +172,92 @@ pub fn skin<J: ModelJoint, W: ModelWeight>(
         normals: input.normals.map(|_| nrm.try_into().expect("three planes")),
         tangents: input.tangents.map(|_| tan.try_into().expect("four planes")),
     }
+}
+
+/// The DQS contract (`skinning::contract`, "Dual quaternion skinning"), one vertex at a
+/// time: steps 1–3 make each vertex's rigid matrix, then the LBS steps 3–6 apply it.
+pub fn skin_dq<J: ModelJoint, W: ModelWeight>(
+    palette: &[DualQuat],
+    joints: &[&[J]],
+    weights: &[&[W]],
+    input: &Vertices<'_>,
+    renormalize: bool,
+) -> Skinned {
+    let n = input.positions[0].len();
+    let matrices: Vec<JointMatrix> = (0..n)
+        .map(|v| {
+            let q = |k: usize| {
+                let e = &palette[joints[k][v].joint()];
+                [
+                    e.real[0], e.real[1], e.real[2], e.real[3], e.dual[0], e.dual[1], e.dual[2],
+                    e.dual[3],
+                ]
+            };
+            // 1.–2. b = w_0·Q[j_0]; then, slot by slot, the weight negated when the real
+            // parts' dot product with slot 0's is below zero.
+            let q0 = q(0);
+            let w0 = weights[0][v].dequantised();
+            let mut b = q0.map(|c| w0 * c);
+            for k in 1..joints.len() {
+                let qk = q(k);
+                let d = ((q0[0] * qk[0] + q0[1] * qk[1]) + q0[2] * qk[2]) + q0[3] * qk[3];
+                let w = weights[k][v].dequantised();
+                let w = if d < 0.0 { -w } else { w };
+                for c in 0..8 {
+                    b[c] += w * qk[c];
+                }
+            }
+            // 3. The rigid matrix, term by term as the contract writes it.
+            let [x, y, z, w, dx, dy, dz, dw] = b;
+            let (xx, yy, zz, ww) = (x * x, y * y, z * z, w * w);
+            let f = 2.0 / (((xx + yy) + zz) + ww);
+            let (xy, xz, yz, wx, wy, wz) = (x * y, x * z, y * z, w * x, w * y, w * z);
+            JointMatrix::from_rows([
+                [
+                    1.0 - f * (yy + zz),
+                    f * (xy - wz),
+                    f * (xz + wy),
+                    f * ((w * dx - dw * x) + (y * dz - z * dy)),
+                ],
+                [
+                    f * (xy + wz),
+                    1.0 - f * (xx + zz),
+                    f * (yz - wx),
+                    f * ((w * dy - dw * y) + (z * dx - x * dz)),
+                ],
+                [
+                    f * (xz - wy),
+                    f * (yz + wx),
+                    1.0 - f * (xx + yy),
+                    f * ((w * dz - dw * z) + (x * dy - y * dx)),
+                ],
+            ])
+        })
+        .collect();
+    // 4. Each vertex's own matrix, as one slot of weight 1 in the LBS model: `1·m` is
+    // `m` for every float, and the LBS steps 3–6 follow.
+    let own: Vec<u32> = (0..n as u32).collect();
+    let one = vec![1.0f32; n];
+    skin_with_joints(&matrices, &own, &one, input, renormalize)
+}
+
+/// [`skin`] with one slot whose joint indices are `u32` (one palette entry per vertex).
+fn skin_with_joints(
+    palette: &[JointMatrix],
+    joints: &[u32],
+    weights: &[f32],
+    input: &Vertices<'_>,
+    renormalize: bool,
+) -> Skinned {
+    #[derive(Clone, Copy)]
+    struct Wide(u32);
+    impl ModelJoint for Wide {
+        fn joint(self) -> usize {
+            self.0 as usize
+        }
+    }
+    let j: Vec<Wide> = joints.iter().map(|&j| Wide(j)).collect();
+    skin(palette, &[&j], &[weights], input, renormalize)
 }
 
 /// What `Influences::new(joints, weights, joint_count, policy)` must return: `None` for

@@ -50,6 +50,11 @@ impl Simd for Sse2 {
         unsafe { _mm_add_ps(a, b) }
     }
     #[inline(always)]
+    fn sub(self, a: __m128, b: __m128) -> __m128 {
+        // SAFETY: SSE2 is part of the x86_64 baseline.
+        unsafe { _mm_sub_ps(a, b) }
+    }
+    #[inline(always)]
     fn mul(self, a: __m128, b: __m128) -> __m128 {
         // SAFETY: SSE2 is part of the x86_64 baseline.
         unsafe { _mm_mul_ps(a, b) }
