@@ -13,6 +13,7 @@
 //! SKINNING_MODELS=../shared/models cargo run --release --example bench_report -- --real  # real characters only
 //! cargo run --release --example bench_report -- --threads    # threads and bounds only
 //! cargo run --release --example bench_report -- --values     # glam values and vertex buffers only
+//! cargo run --release --example bench_report -- --dqs        # dual quaternions only
 //! cargo run --release --example bench_report -- --rounds 31 --out target/report
 //! benches/ozz-rs.sh run --release --example bench_report     # with ozz_rs (nightly)
 //! ```
@@ -528,6 +529,46 @@ fn values_in_and_out(rounds: usize, quick: bool) -> String {
     md
 }
 
+/// The "dual quaternions" section (issue 15): DQS against LBS on the detected backend and
+/// against the naive glam DQS loop, K = 1, 4, 8, P and P+N, 10k and 1M vertices.
+#[cfg(not(target_arch = "wasm32"))]
+fn dual_quaternions(rounds: usize, quick: bool) -> String {
+    let best = Backend::detect();
+    let (lbs, dqs) = (Engine::Crate(best), Engine::Dqs(best));
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "Backend {}. Median M vertices/s; ratios are medians of per-round ratios (engines interleaved in each round).\n\n| vertices | K | streams | LBS | DQS | DQS ÷ LBS | naive glam DQS | DQS ÷ naive DQS | naive glam LBS |\n|---:|---:|---|---:|---:|---:|---:|---:|---:|",
+        best.name()
+    );
+    let sizes: &[usize] = if quick { &[10_000] } else { &[10_000, 1_000_000] };
+    let slots: &[usize] = if quick { &[4] } else { &[1, 4, 8] };
+    for &n in sizes {
+        for &k in slots {
+            for streams in [Streams::P, Streams::Pn] {
+                let c = Config { n, slots: k, streams, quantised: false };
+                let engines = [lbs, dqs, Engine::NaiveGlamDqs, Engine::NaiveGlam];
+                let r = run_config(c, &engines, rounds);
+                let m = |e| r.median(e).unwrap_or(f64::NAN);
+                let q = |a, b| round_ratio(&r, a, b).unwrap_or(f64::NAN);
+                let _ = writeln!(
+                    md,
+                    "| {} | {k} | {} | {:.1} | {:.1} | **{:.3}** | {:.1} | **{:.2}** | {:.1} |",
+                    thousands(n),
+                    streams.label(),
+                    m(lbs),
+                    m(dqs),
+                    q(dqs, lbs),
+                    m(Engine::NaiveGlamDqs),
+                    q(dqs, Engine::NaiveGlamDqs),
+                    m(Engine::NaiveGlam),
+                );
+            }
+        }
+    }
+    md
+}
+
 /// The "real characters" section: each character as stored (all slots), compacted,
 /// compacted and reordered, naive glam (and ozz_rs when built in), P+N, at its own
 /// size and repeated to about 100k vertices.
@@ -629,6 +670,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut real_only = false;
     let mut threads_only = false;
     let mut values_only = false;
+    let mut dqs_only = false;
     let mut out_dir = std::path::PathBuf::from("target/bench_report");
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -637,11 +679,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--real" => real_only = true,
             "--threads" => threads_only = true,
             "--values" => values_only = true,
+            "--dqs" => dqs_only = true,
             "--rounds" => rounds = args.next().and_then(|v| v.parse().ok()).ok_or("--rounds N")?,
             "--out" => out_dir = args.next().ok_or("--out DIR")?.into(),
             "-h" | "--help" => {
                 println!(
-                    "usage: bench_report [--quick] [--real] [--threads] [--values] [--rounds N] [--out DIR]"
+                    "usage: bench_report [--quick] [--real] [--threads] [--values] [--dqs] [--rounds N] [--out DIR]"
                 );
                 return Ok(());
             }
@@ -653,7 +696,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let sizes: &[usize] =
         if quick { &[1_000, 10_000] } else { &[1_000, 10_000, 100_000, 1_000_000] };
-    let only = real_only || threads_only || values_only;
+    let only = real_only || threads_only || values_only || dqs_only;
     let sizes = if only { &[][..] } else { sizes };
     let mut configs: Vec<Config> = sizes
         .iter()
@@ -717,7 +760,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         md.push_str(&values_in_and_out(rounds, quick));
     }
     #[cfg(not(target_arch = "wasm32"))]
-    if (!quick || real_only) && !threads_only && !values_only {
+    if dqs_only || !only {
+        md.push_str("\n### Dual quaternions\n\n");
+        md.push_str(&dual_quaternions(rounds, quick));
+    }
+    #[cfg(not(target_arch = "wasm32"))]
+    if (!quick || real_only) && !threads_only && !values_only && !dqs_only {
         md.push_str("\n### Real characters\n\n");
         md.push_str(&real_characters(rounds)?);
     }

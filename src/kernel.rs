@@ -232,7 +232,7 @@ pub(crate) fn run_dq<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: 
     let full = n - n % S::LANES;
     let (palette, opt, slots) = (job.palette.dual_quats(), Opt::of(job), job.slots);
     let counts = job.counts.take();
-    let count = |at: usize| counts.map_or(slots, |c| group_count(c, at - at % GROUP, n, slots));
+    let count = Count { counts, n, slots };
     let mut boxed = Boxed::new(s, opt);
     {
         let p = &mut Planes::new(job);
@@ -246,12 +246,31 @@ pub(crate) fn run_dq<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: 
     }
     job.merge_bounds(boxed.reduce(s));
     if full < n {
-        let k = count(full);
+        let k = count.at(full);
         let mut rest = job.suffix(full);
         rest.slots = k;
         tail(&mut rest);
         let b = rest.bounds;
         job.merge_bounds(b);
+    }
+}
+
+/// The slot count of the block at a vertex of a DQS job: the job's, or for compacted
+/// influences the largest count of the vertex's group.
+#[derive(Clone, Copy)]
+struct Count<'c> {
+    counts: Option<&'c [u8]>,
+    n: usize,
+    slots: usize,
+}
+
+impl Count<'_> {
+    #[inline(always)]
+    fn at(self, v: usize) -> usize {
+        match self.counts {
+            Some(c) => group_count(c, v - v % GROUP, self.n, self.slots),
+            None => self.slots,
+        }
     }
 }
 
@@ -270,14 +289,22 @@ fn lbs_blocks<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, 
     let (pj, pw) = (p.joints, p.weights);
     let joints: [&[J]; K] = core::array::from_fn(|k| &pj[k][..end]);
     let weights: [&[W]; K] = core::array::from_fn(|k| &pw[k][..end]);
-    blocks::<S, J, W, N, T>(p, at, end, |r, io| {
-        let j: [&[J]; K] = core::array::from_fn(|k| &joints[k][r.clone()]);
-        let w: [&[W]; K] = core::array::from_fn(|k| &weights[k][r.clone()]);
-        let c = lbs_blend::<S, J, W, K>(s, palette, &j, &w);
-        if let Some(c) = c {
-            transform::<S, N, T>(s, &c, io, opt);
-        }
-    });
+    // Every closure the block loop runs is `#[inline(always)]`: a closure is a function
+    // of its own, compiled without the entry point's target features unless inlined
+    // into it, and then every lane operation in it would be an out-of-line call.
+    blocks::<S, J, W, N, T>(
+        p,
+        at,
+        end,
+        #[inline(always)]
+        |r, io| {
+            let j: [&[J]; K] = core::array::from_fn(|k| &joints[k][r.clone()]);
+            let w: [&[W]; K] = core::array::from_fn(|k| &weights[k][r.clone()]);
+            if let Some(c) = lbs_blend::<S, J, W, K>(s, palette, &j, &w) {
+                transform::<S, N, T>(s, &c, io, opt);
+            }
+        },
+    );
 }
 
 /// The full blocks `at..end` of a DQS job, each blending the slot count `slots(at)`
@@ -290,17 +317,23 @@ fn dq_blocks<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: bool>(
     at: usize,
     end: usize,
     opt: Opt,
-    slots: impl Fn(usize) -> usize,
+    count: Count<'_>,
 ) {
     let (pj, pw) = (p.joints, p.weights);
     let joints: [&[J]; MAX_INFLUENCES] = pj.map(|q| q.get(..end).unwrap_or_default());
     let weights: [&[W]; MAX_INFLUENCES] = pw.map(|q| q.get(..end).unwrap_or_default());
-    blocks::<S, J, W, N, T>(p, at, end, |r, io| {
-        let k = slots(r.start);
-        if let Some(c) = dq_blend::<S, J, W>(s, palette, &joints, &weights, k, r) {
-            transform::<S, N, T>(s, &c, io, opt);
-        }
-    });
+    blocks::<S, J, W, N, T>(
+        p,
+        at,
+        end,
+        #[inline(always)]
+        |r, io| {
+            let k = count.at(r.start);
+            if let Some(c) = dq_blend::<S, J, W>(s, palette, &joints, &weights, k, r) {
+                transform::<S, N, T>(s, &c, io, opt);
+            }
+        },
+    );
 }
 
 /// Runs `body` on every full block `at..end` (`end − at` a multiple of `S::LANES`) with
@@ -471,7 +504,10 @@ fn lbs_blend<S: Simd, J: JointIndex, W: Weight, const K: usize>(
     // The block's joints, range-checked once per slot (see `Gather`), and its weights
     // as `f32` in a stack array (one vectorisable conversion per slot).
     let g = Gather::<S, J, K>::new(palette, joints)?;
-    let wb: [S::Wts; K] = core::array::from_fn(|k| weight_lanes::<S, W>(s, weights[k]));
+    let mut wb = [S::Wts::default(); K];
+    for (d, w) in wb.iter_mut().zip(weights) {
+        *d = weight_lanes::<S, W>(s, w);
+    }
     // One slot whose weights are all exactly 1 (every normalised one-slot vertex):
     // `1·x == x` for every float, so skipping the scale gives the contract's bits.
     Some(if K == 1 && wb[0].as_ref().iter().all(|&w| w == 1.0) {
@@ -507,14 +543,13 @@ fn dq_blend<S: Simd, J: JointIndex, W: Weight>(
     slots: usize,
     r: core::ops::Range<usize>,
 ) -> Option<[S::F; 12]> {
-    let slot = |k: usize| {
-        let g = Gather::<S, J, 1, DualQuat>::new(palette, &[&joints[k][r.clone()]])?;
-        Some((s.dq_transpose(&g), s.load(weight_lanes::<S, W>(s, &weights[k][r.clone()]).as_ref())))
-    };
-    let (q0, w0) = slot(0)?;
-    let mut b = q0.map(|c| s.mul(w0, c));
+    let (q0, w0) = dq_slot::<S, J, W>(s, palette, joints[0], weights[0], r.clone())?;
+    let mut b = q0;
+    for c in &mut b {
+        *c = s.mul(w0, *c);
+    }
     for k in 1..slots.min(MAX_INFLUENCES) {
-        let (q, w) = slot(k)?;
+        let (q, w) = dq_slot::<S, J, W>(s, palette, joints[k], weights[k], r.clone())?;
         // Antipodality: `d < 0` as `−d > 0` (NaN: not flipped).
         let d = s.add(
             s.add(s.add(s.mul(q0[0], q[0]), s.mul(q0[1], q[1])), s.mul(q0[2], q[2])),
@@ -528,35 +563,57 @@ fn dq_blend<S: Simd, J: JointIndex, W: Weight>(
     Some(dq_matrix(s, b))
 }
 
+/// Slot `k`'s dual quaternions for the block `r`, transposed, and its weights as lanes.
+#[inline(always)]
+fn dq_slot<S: Simd, J: JointIndex, W: Weight>(
+    s: S,
+    palette: &[DualQuat],
+    joints: &[J],
+    weights: &[W],
+    r: core::ops::Range<usize>,
+) -> Option<([S::F; 8], S::F)> {
+    let g = Gather::<S, J, 1, DualQuat>::new(palette, &[&joints[r.clone()]])?;
+    let w = weight_lanes::<S, W>(s, &weights[r]);
+    Some((s.dq_transpose(&g), s.load(w.as_ref())))
+}
+
 /// Step 3 of the DQS contract over lanes: the blended dual quaternion to the rows of
 /// its rigid matrix, exactly as [`crate::dual_quat`]'s scalar `blended_rows`.
 #[inline(always)]
 fn dq_matrix<S: Simd>(s: S, b: [S::F; 8]) -> [S::F; 12] {
     let [x, y, z, w, dx, dy, dz, dw] = b;
-    let (add, sub, mul) = (|a, b| s.add(a, b), |a, b| s.sub(a, b), |a, b| s.mul(a, b));
-    let (xx, yy, zz, ww) = (mul(x, x), mul(y, y), mul(z, z), mul(w, w));
-    let n = add(add(add(xx, yy), zz), ww);
+    let (xx, yy, zz, ww) = (s.mul(x, x), s.mul(y, y), s.mul(z, z), s.mul(w, w));
+    let n = s.add(s.add(s.add(xx, yy), zz), ww);
     let f = s.div(s.splat(2.0), n);
-    let (xy, xz, yz) = (mul(x, y), mul(x, z), mul(y, z));
-    let (wx, wy, wz) = (mul(w, x), mul(w, y), mul(w, z));
+    let (xy, xz, yz) = (s.mul(x, y), s.mul(x, z), s.mul(y, z));
+    let (wx, wy, wz) = (s.mul(w, x), s.mul(w, y), s.mul(w, z));
     let one = s.splat(1.0);
-    let t0 = mul(f, add(sub(mul(w, dx), mul(dw, x)), sub(mul(y, dz), mul(z, dy))));
-    let t1 = mul(f, add(sub(mul(w, dy), mul(dw, y)), sub(mul(z, dx), mul(x, dz))));
-    let t2 = mul(f, add(sub(mul(w, dz), mul(dw, z)), sub(mul(x, dy), mul(y, dx))));
+    let t0 = translation(s, f, [w, dx, dw, x], [y, dz, z, dy]);
+    let t1 = translation(s, f, [w, dy, dw, y], [z, dx, x, dz]);
+    let t2 = translation(s, f, [w, dz, dw, z], [x, dy, y, dx]);
     [
-        sub(one, mul(f, add(yy, zz))),
-        mul(f, sub(xy, wz)),
-        mul(f, add(xz, wy)),
+        s.sub(one, s.mul(f, s.add(yy, zz))),
+        s.mul(f, s.sub(xy, wz)),
+        s.mul(f, s.add(xz, wy)),
         t0,
-        mul(f, add(xy, wz)),
-        sub(one, mul(f, add(xx, zz))),
-        mul(f, sub(yz, wx)),
+        s.mul(f, s.add(xy, wz)),
+        s.sub(one, s.mul(f, s.add(xx, zz))),
+        s.mul(f, s.sub(yz, wx)),
         t1,
-        mul(f, sub(xz, wy)),
-        mul(f, add(yz, wx)),
-        sub(one, mul(f, add(xx, yy))),
+        s.mul(f, s.sub(xz, wy)),
+        s.mul(f, s.add(yz, wx)),
+        s.sub(one, s.mul(f, s.add(xx, yy))),
         t2,
     ]
+}
+
+/// One translation component of step 3: `f·((a·b − c·d) + (e·g − h·i))` for
+/// `[a, b, c, d]` and `[e, g, h, i]`. (A function, not a closure: see `lbs_blocks`.)
+#[inline(always)]
+fn translation<S: Simd>(s: S, f: S::F, p: [S::F; 4], q: [S::F; 4]) -> S::F {
+    let u = s.sub(s.mul(p[0], p[1]), s.mul(p[2], p[3]));
+    let v = s.sub(s.mul(q[0], q[1]), s.mul(q[2], q[3]));
+    s.mul(f, s.add(u, v))
 }
 
 /// A block's blended matrices `c` (12 lane vectors, row-major `[K | t]`) applied to its

@@ -111,7 +111,11 @@ pub(crate) trait Simd: Copy {
                 t[4 + c][i] = q.dual[c];
             }
         }
-        t.map(|r| self.load(&r))
+        let mut out = [self.splat(0.0); 8];
+        for (o, t) in out.iter_mut().zip(&t) {
+            *o = self.load(t);
+        }
+        out
     }
 
     /// One palette matrix into registers.

@@ -15,8 +15,8 @@
 
 use glam::{Affine3A, Mat4, Quat, Vec3, Vec4};
 use skinning::{
-    AosInput, AosOutput, Backend, CompactBuffer, InfluenceBuffer, JointIndex, JointMatrix,
-    PlaneLayout, SkinInput, SkinOptions, SkinOutput, Unorm16, Vec3Buffer, Vec3Planes,
+    AosInput, AosOutput, Backend, CompactBuffer, DualQuat, InfluenceBuffer, JointIndex,
+    JointMatrix, PlaneLayout, SkinInput, SkinOptions, SkinOutput, Unorm16, Vec3Buffer, Vec3Planes,
     Vec3PlanesMut, Vec4Buffer, Vec4Planes, Vec4PlanesMut, VertexBufferOutput, VertexLayout,
     VertexOrder, Weight, WeightSumPolicy,
 };
@@ -83,6 +83,10 @@ pub struct Scene<J, W> {
     pub tan: Vec4Buffer,
     pub influences: InfluenceBuffer<J, W>,
     pub palette: Vec<JointMatrix>,
+    /// The same palette as dual quaternions (the scene's motions are rigid).
+    pub dq_palette: Vec<DualQuat>,
+    /// The same again as glam `Quat` pairs (real, dual), for the naive glam DQS loop.
+    pub quats: Vec<(Quat, Quat)>,
     /// The same positions, normals and tangents in page-aligned planes.
     pub paged: PagePlanes,
     /// The influences compacted (`skinning::compact`), in the original vertex order.
@@ -236,6 +240,11 @@ fn assemble<J: JointIndex, W: Weight>(
         })
         .collect::<Vec<_>>();
     let mats: Vec<Mat4> = palette.iter().map(|&m| Mat4::from(m)).collect();
+    let mut dq_palette = vec![DualQuat::IDENTITY; bones];
+    skinning::dual_quats_from_matrices(&palette, &mut dq_palette)
+        .expect("the scene's motions are rigid");
+    let quats =
+        dq_palette.iter().map(|q| (Quat::from_array(q.real), Quat::from_array(q.dual))).collect();
     let ozz_joints = jw.iter().map(|&(j, _)| j).collect();
     let ozz_weights =
         jw.chunks_exact(slots).flat_map(|v| v[..slots - 1].iter().map(|&(_, w)| w)).collect();
@@ -276,6 +285,8 @@ fn assemble<J: JointIndex, W: Weight>(
         tan,
         influences,
         palette,
+        dq_palette,
+        quats,
         aos_pos,
         aos_nrm,
         aos_tan,
@@ -404,8 +415,14 @@ pub enum Engine {
     /// One of this crate's backends, planes in, an interleaved vertex buffer out
     /// (`Backend::skin_vertex_buffer`, the packed 12/24/40-byte layout).
     VertexBuffer(Backend),
+    /// One of this crate's backends, dual quaternion skinning (the scene's palette as
+    /// [`DualQuat`]s).
+    Dqs(Backend),
     /// The per-vertex loop a Rust user would write with glam.
     NaiveGlam,
+    /// The per-vertex DQS loop a Rust user would write with glam: blend `Quat` pairs
+    /// (antipodality against the first), normalise, rotate and translate.
+    NaiveGlamDqs,
     /// The memory-traffic bound: the same bytes read and written, no arithmetic.
     Bandwidth,
     /// ozz-animation-rs's `SkinningJob` (positions and normals only: its tangents are
@@ -465,7 +482,16 @@ impl Engine {
                 Backend::Sse2 => "sse2 vertex buffer out",
                 _ => "scalar vertex buffer out",
             },
+            Engine::Dqs(b) => match b {
+                Backend::Avx512 => "avx512 DQS",
+                Backend::Avx2 => "avx2 DQS",
+                Backend::Sse2 => "sse2 DQS",
+                Backend::Neon => "neon DQS",
+                Backend::Simd128 => "simd128 DQS",
+                _ => "scalar DQS",
+            },
             Engine::NaiveGlam => "naive_glam",
+            Engine::NaiveGlamDqs => "naive_glam DQS",
             Engine::Bandwidth => "bandwidth",
             #[cfg(skinning_ozz_rs)]
             Engine::OzzRs => "ozz_rs",
@@ -478,6 +504,7 @@ impl Engine {
         matches!(
             self,
             Engine::Crate(_)
+                | Engine::Dqs(_)
                 | Engine::Bounded(_)
                 | Engine::PageAligned(_)
                 | Engine::Compact(_)
@@ -527,10 +554,72 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
             Engine::Parallel(b) => self.skin_with(b, streams, out, false, true),
             Engine::Aos(b) => self.skin_aos(b, streams, out),
             Engine::VertexBuffer(b) => self.skin_vertex_buffer(b, streams, out),
+            Engine::Dqs(b) => self.skin_dq(b, streams, out),
             Engine::NaiveGlam => self.naive_glam(streams, out),
+            Engine::NaiveGlamDqs => self.naive_glam_dq(streams, out),
             Engine::Bandwidth => self.bandwidth(streams, out),
             #[cfg(skinning_ozz_rs)]
             Engine::OzzRs => self.ozz_rs(streams, out),
+        }
+    }
+
+    /// The scene's planes in and `out`'s planes out, for `streams`.
+    fn io<'a>(&'a self, streams: Streams, out: &'a mut Outputs) -> (SkinInput<'a>, SkinOutput<'a>) {
+        let mut input = SkinInput::new(self.pos.planes());
+        let mut output = SkinOutput::new(out.pos.planes_mut());
+        if streams.normals() {
+            input = input.with_normals(self.nrm.planes());
+            output = output.with_normals(out.nrm.planes_mut());
+        }
+        if streams.tangents() {
+            input = input.with_tangents(self.tan.planes());
+            output = output.with_tangents(out.tan.planes_mut());
+        }
+        (input, output)
+    }
+
+    /// This crate's DQS kernel on backend `b`.
+    pub fn skin_dq(&self, b: Backend, streams: Streams, out: &mut Outputs) {
+        let (input, mut output) = self.io(streams, out);
+        b.skin(
+            &self.dq_palette,
+            &self.influences.view(),
+            &input,
+            &mut output,
+            SkinOptions::default(),
+        )
+        .expect("benchmark inputs are valid");
+    }
+
+    /// The DQS loop a Rust user would write with glam: AoS in and out; per vertex the
+    /// `Quat` pairs blended (a weight negated when its real part points away from the
+    /// first's), divided by the real part's length, then `r·p + t` with
+    /// `t = 2·vec(d·r*)`.
+    pub fn naive_glam_dq(&self, streams: Streams, out: &mut Outputs) {
+        let k = self.slots;
+        for v in 0..self.n {
+            let jw = &self.jw[v * k..(v + 1) * k];
+            let (r0, _) = self.quats[usize::from(jw[0].0)];
+            let (mut r, mut d) =
+                (Quat::from_xyzw(0.0, 0.0, 0.0, 0.0), Quat::from_xyzw(0.0, 0.0, 0.0, 0.0));
+            for &(j, w) in jw {
+                let (rj, dj) = self.quats[usize::from(j)];
+                let w = if r0.dot(rj) < 0.0 { -w } else { w };
+                r = r + rj * w;
+                d = d + dj * w;
+            }
+            let len = r.length();
+            let (r, d) = (r / len, d / len);
+            let t = d * r.conjugate();
+            let t = Vec3::new(t.x, t.y, t.z) * 2.0;
+            out.aos_pos[v] = r * self.aos_pos[v] + t;
+            if streams.normals() {
+                out.aos_nrm[v] = r * self.aos_nrm[v];
+            }
+            if streams.tangents() {
+                let tv = self.aos_tan[v];
+                out.aos_tan[v] = (r * tv.truncate()).extend(tv.w);
+            }
         }
     }
 
@@ -566,16 +655,7 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
         bounds: bool,
         parallel: bool,
     ) {
-        let mut input = SkinInput::new(self.pos.planes());
-        let mut output = SkinOutput::new(out.pos.planes_mut());
-        if streams.normals() {
-            input = input.with_normals(self.nrm.planes());
-            output = output.with_normals(out.nrm.planes_mut());
-        }
-        if streams.tangents() {
-            input = input.with_tangents(self.tan.planes());
-            output = output.with_tangents(out.tan.planes_mut());
-        }
+        let (input, mut output) = self.io(streams, out);
         let mut aabb = skinning::Aabb::EMPTY;
         if bounds {
             output = output.with_bounds(&mut aabb);
@@ -736,7 +816,11 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
     /// `bandwidth`. A benchmark that computes garbage fails here instead of reporting.
     pub fn check(&self, engine: Engine, streams: Streams) {
         let mut want = Outputs::new(self.n);
-        self.skin(Backend::Scalar, streams, &mut want);
+        if matches!(engine, Engine::Dqs(_) | Engine::NaiveGlamDqs) {
+            self.skin_dq(Backend::Scalar, streams, &mut want);
+        } else {
+            self.skin(Backend::Scalar, streams, &mut want);
+        }
         let mut got = Outputs::new(self.n);
         self.run(engine, streams, &mut got);
         let name = engine.name();
@@ -746,7 +830,7 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
                 assert!(bits_eq3(&got.pos, &want.pos), "{name} positions differ from scalar");
                 assert!(bits_eq3(&got.nrm, &want.nrm), "{name} normals differ from scalar");
             }
-            Engine::Crate(_) | Engine::Bounded(_) => {
+            Engine::Crate(_) | Engine::Bounded(_) | Engine::Dqs(_) => {
                 assert!(bits_eq3(&got.pos, &want.pos), "{name} positions differ from scalar");
                 if streams.normals() {
                     assert!(bits_eq3(&got.nrm, &want.nrm), "{name} normals differ from scalar");
@@ -823,7 +907,7 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
                     }
                 }
             }
-            Engine::NaiveGlam => {
+            Engine::NaiveGlam | Engine::NaiveGlamDqs => {
                 for v in 0..self.n {
                     let p = Vec3::new(want.pos.x()[v], want.pos.y()[v], want.pos.z()[v]);
                     assert!((got.aos_pos[v] - p).length() < 1e-3, "{name} wrong at vertex {v}");

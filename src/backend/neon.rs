@@ -20,7 +20,7 @@
 use core::arch::aarch64::*;
 
 use crate::lanes::{Gather, Simd};
-use crate::palette::JointMatrix;
+use crate::palette::{DualQuat, JointMatrix};
 use crate::streams::JointIndex;
 
 /// Proof that NEON is available (it is on every aarch64 target with the `neon`
@@ -62,6 +62,23 @@ fn transpose4(
             vreinterpretq_f32_f64(vzip2q_f64(t0, t2)), // a2 b2 c2 d2
             vreinterpretq_f32_f64(vzip2q_f64(t1, t3)), // a3 b3 c3 d3
         ]
+    }
+}
+
+/// Entry `i`'s real part (`half` 0) or dual part (`half` 4).
+#[inline(always)]
+fn dq_half<J: JointIndex>(
+    _proof: Neon,
+    g: &Gather<'_, Neon, J, 1, DualQuat>,
+    i: usize,
+    half: usize,
+) -> float32x4_t {
+    // SAFETY: `Gather` guarantees the offset addresses a whole 32-byte palette entry, so
+    // the 4-float load at +0 or +16 bytes is in bounds (`ld1` needs only `f32`
+    // alignment); `_proof` proves NEON.
+    unsafe {
+        let p = g.palette().as_ptr().cast::<u8>().add(g.offset(0, i)).cast::<f32>();
+        vld1q_f32(p.add(half))
     }
 }
 
@@ -169,6 +186,24 @@ impl Simd for Neon {
     fn mat_add(self, a: [float32x4_t; 3], b: [float32x4_t; 3]) -> [float32x4_t; 3] {
         // SAFETY: the token proves NEON is available.
         unsafe { [vaddq_f32(a[0], b[0]), vaddq_f32(a[1], b[1]), vaddq_f32(a[2], b[2])] }
+    }
+    #[inline(always)]
+    fn dq_transpose<J: JointIndex>(self, g: &Gather<'_, Self, J, 1, DualQuat>) -> [float32x4_t; 8] {
+        let r = transpose4(
+            self,
+            dq_half(self, g, 0, 0),
+            dq_half(self, g, 1, 0),
+            dq_half(self, g, 2, 0),
+            dq_half(self, g, 3, 0),
+        );
+        let d = transpose4(
+            self,
+            dq_half(self, g, 0, 4),
+            dq_half(self, g, 1, 4),
+            dq_half(self, g, 2, 4),
+            dq_half(self, g, 3, 4),
+        );
+        [r[0], r[1], r[2], r[3], d[0], d[1], d[2], d[3]]
     }
     #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> [float32x4_t; 3]) -> [float32x4_t; 12] {

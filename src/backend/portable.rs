@@ -21,7 +21,7 @@ use core::simd::{Select, Simd, simd_swizzle};
 
 use crate::fmath;
 use crate::lanes;
-use crate::palette::JointMatrix;
+use crate::palette::{DualQuat, JointMatrix};
 
 type F8 = Simd<f32, 8>;
 type F4 = Simd<f32, 4>;
@@ -123,6 +123,23 @@ impl lanes::Simd for Portable {
     #[inline(always)]
     fn mat_add(self, a: [F4; 3], b: [F4; 3]) -> [F4; 3] {
         [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+    }
+    #[inline(always)]
+    fn dq_transpose<J: crate::streams::JointIndex>(
+        self,
+        g: &lanes::Gather<'_, Self, J, 1, DualQuat>,
+    ) -> [F8; 8] {
+        let half = |dual: bool| -> [F8; 4] {
+            let q = |i: usize| {
+                let e = g.matrix(0, i);
+                F4::from_array(if dual { e.dual } else { e.real })
+            };
+            let lo = transpose4(q(0), q(1), q(2), q(3));
+            let hi = transpose4(q(4), q(5), q(6), q(7));
+            core::array::from_fn(|c| join(lo[c], hi[c]))
+        };
+        let (r, d) = (half(false), half(true));
+        [r[0], r[1], r[2], r[3], d[0], d[1], d[2], d[3]]
     }
     #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> [F4; 3]) -> [F8; 12] {

@@ -19,7 +19,7 @@
 use core::arch::wasm32::*;
 
 use crate::lanes::{Gather, Simd};
-use crate::palette::JointMatrix;
+use crate::palette::{DualQuat, JointMatrix};
 use crate::streams::JointIndex;
 
 /// Proof that simd128 is enabled (compile time: the module exists only then).
@@ -52,6 +52,17 @@ fn transpose4(a: v128, b: v128, c: v128, d: v128) -> [v128; 4] {
         u32x4_shuffle::<0, 1, 4, 5>(t1, t3), // a2 b2 c2 d2
         u32x4_shuffle::<2, 3, 6, 7>(t1, t3), // a3 b3 c3 d3
     ]
+}
+
+/// Entry `i`'s real part (`half` 0) or dual part (`half` 16, in bytes).
+#[inline(always)]
+fn dq_half<J: JointIndex>(g: &Gather<'_, Simd128, J, 1, DualQuat>, i: usize, half: usize) -> v128 {
+    // `v128_load` has no alignment requirement.
+    // SAFETY: `Gather` guarantees the offset addresses a whole 32-byte palette entry, so
+    // the 16 bytes at +0 or +16 are in bounds.
+    unsafe {
+        v128_load(g.palette().as_ptr().cast::<u8>().add(g.offset(0, i) + half).cast::<v128>())
+    }
 }
 
 impl Simd for Simd128 {
@@ -151,6 +162,13 @@ impl Simd for Simd128 {
     #[inline(always)]
     fn mat_add(self, a: [v128; 3], b: [v128; 3]) -> [v128; 3] {
         [f32x4_add(a[0], b[0]), f32x4_add(a[1], b[1]), f32x4_add(a[2], b[2])]
+    }
+    #[inline(always)]
+    fn dq_transpose<J: JointIndex>(self, g: &Gather<'_, Self, J, 1, DualQuat>) -> [v128; 8] {
+        let r = transpose4(dq_half(g, 0, 0), dq_half(g, 1, 0), dq_half(g, 2, 0), dq_half(g, 3, 0));
+        let d =
+            transpose4(dq_half(g, 0, 16), dq_half(g, 1, 16), dq_half(g, 2, 16), dq_half(g, 3, 16));
+        [r[0], r[1], r[2], r[3], d[0], d[1], d[2], d[3]]
     }
     #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> [v128; 3]) -> [v128; 12] {

@@ -5,7 +5,7 @@
 use core::arch::x86_64::*;
 
 use crate::lanes::{Gather, Simd};
-use crate::palette::JointMatrix;
+use crate::palette::{DualQuat, JointMatrix};
 use crate::streams::JointIndex;
 
 /// Proof that the CPU has AVX2.
@@ -44,6 +44,25 @@ fn transpose4x2(_proof: Avx2, a: __m256, b: __m256, c: __m256, d: __m256) -> [__
 fn pair(_proof: Avx2, lo: (__m256, __m128), hi: (__m256, __m128)) -> (__m256, __m256, __m256) {
     // SAFETY: `_proof` is a token, which exists only when the CPU has AVX2.
     (lo.0, hi.0, unsafe { _mm256_set_m128(hi.1, lo.1) })
+}
+
+/// `[entry i | entry i + 4]`'s real parts (`half` 0) or dual parts (`half` 4): two
+/// aligned 128-bit loads in one register.
+#[inline(always)]
+fn dq_halves<J: JointIndex>(
+    _proof: Avx2,
+    g: &Gather<'_, Avx2, J, 1, DualQuat>,
+    i: usize,
+    half: usize,
+) -> __m256 {
+    // SAFETY: `Gather` guarantees each offset addresses a whole 32-byte entry inside the
+    // palette, 16-byte aligned (the type's alignment), so the 128-bit loads at +0 and
+    // +16 bytes are in bounds and aligned; `_proof` proves AVX2.
+    unsafe {
+        let lo = _mm_load_ps(super::entry_ptr(g, 0, i).add(half));
+        let hi = _mm_load_ps(super::entry_ptr(g, 0, i + 4).add(half));
+        _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(lo), hi)
+    }
 }
 
 impl Simd for Avx2 {
@@ -140,6 +159,27 @@ impl Simd for Avx2 {
     fn mat_add(self, a: (__m256, __m128), b: (__m256, __m128)) -> (__m256, __m128) {
         // SAFETY: the token proves AVX2.
         unsafe { (_mm256_add_ps(a.0, b.0), _mm_add_ps(a.1, b.1)) }
+    }
+    #[inline(always)]
+    fn dq_transpose<J: JointIndex>(self, g: &Gather<'_, Self, J, 1, DualQuat>) -> [__m256; 8] {
+        // Vertex i's and vertex i + 4's real parts (then dual parts) share a register,
+        // one 128-bit half each; an in-lane 4×4 transpose then leaves component c of
+        // vertices 0–3 in the low half and of 4–7 in the high half: lane order.
+        let r = transpose4x2(
+            self,
+            dq_halves(self, g, 0, 0),
+            dq_halves(self, g, 1, 0),
+            dq_halves(self, g, 2, 0),
+            dq_halves(self, g, 3, 0),
+        );
+        let d = transpose4x2(
+            self,
+            dq_halves(self, g, 0, 4),
+            dq_halves(self, g, 1, 4),
+            dq_halves(self, g, 2, 4),
+            dq_halves(self, g, 3, 4),
+        );
+        [r[0], r[1], r[2], r[3], d[0], d[1], d[2], d[3]]
     }
     #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> (__m256, __m128)) -> [__m256; 12] {

@@ -6,7 +6,7 @@
 use core::arch::x86_64::*;
 
 use crate::lanes::{Gather, Simd};
-use crate::palette::JointMatrix;
+use crate::palette::{DualQuat, JointMatrix};
 use crate::streams::JointIndex;
 
 /// Proof that the CPU has AVX-512F.
@@ -31,6 +31,29 @@ fn transpose4x4(_proof: Avx512, a: __m512, b: __m512, c: __m512, d: __m512) -> [
             _mm512_castpd_ps(_mm512_unpacklo_pd(t1, t3)),
             _mm512_castpd_ps(_mm512_unpackhi_pd(t1, t3)),
         ]
+    }
+}
+
+/// `[entry j | j + 4 | j + 8 | j + 12]`'s real parts (`half` 0) or dual parts
+/// (`half` 4): four aligned 128-bit loads in one register.
+#[inline(always)]
+fn dq_blocks<J: JointIndex>(
+    _proof: Avx512,
+    g: &Gather<'_, Avx512, J, 1, DualQuat>,
+    j: usize,
+    half: usize,
+) -> __m512 {
+    let base = g.palette().as_ptr().cast::<u8>();
+    let [a, b, c, d] = [j, j + 4, j + 8, j + 12].map(|i| g.offset(0, i));
+    // SAFETY: `Gather` guarantees each offset addresses a whole 32-byte entry inside the
+    // palette, 16-byte aligned (the type's alignment), so every 128-bit load at +0 or +16
+    // bytes is in bounds and aligned; `_proof` proves AVX-512F.
+    unsafe {
+        let load = |o: usize| _mm_load_ps(base.add(o).cast::<f32>().add(half));
+        let v = _mm512_castps128_ps512(load(a));
+        let v = _mm512_insertf32x4::<1>(v, load(b));
+        let v = _mm512_insertf32x4::<2>(v, load(c));
+        _mm512_insertf32x4::<3>(v, load(d))
     }
 }
 
@@ -127,6 +150,28 @@ impl Simd for Avx512 {
     fn mat_add(self, a: __m512, b: __m512) -> __m512 {
         // SAFETY: the token proves AVX-512F.
         unsafe { _mm512_add_ps(a, b) }
+    }
+    #[inline(always)]
+    fn dq_transpose<J: JointIndex>(self, g: &Gather<'_, Self, J, 1, DualQuat>) -> [__m512; 8] {
+        // Vertices j, j + 4, j + 8 and j + 12 share a register, one 128-bit block each
+        // (real parts, then dual parts); the in-lane 4×4 transposes then leave component
+        // c of vertices 4q…4q + 3 in block q: lane order. The AVX2 scheme, one block
+        // wider.
+        let r = transpose4x4(
+            self,
+            dq_blocks(self, g, 0, 0),
+            dq_blocks(self, g, 1, 0),
+            dq_blocks(self, g, 2, 0),
+            dq_blocks(self, g, 3, 0),
+        );
+        let d = transpose4x4(
+            self,
+            dq_blocks(self, g, 0, 4),
+            dq_blocks(self, g, 1, 4),
+            dq_blocks(self, g, 2, 4),
+            dq_blocks(self, g, 3, 4),
+        );
+        [r[0], r[1], r[2], r[3], d[0], d[1], d[2], d[3]]
     }
     #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> __m512) -> [__m512; 12] {

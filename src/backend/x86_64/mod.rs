@@ -12,6 +12,7 @@ pub(crate) use avx512::Avx512;
 pub(crate) use sse2::Sse2;
 
 use crate::lanes::{Gather, Simd};
+use crate::palette::PaletteEntry;
 use crate::streams::JointIndex;
 
 /// Whether the CPU has a feature: run-time detection with `std`, compile time without.
@@ -40,8 +41,8 @@ pub(crate) use has_feature;
 /// with two or more slots, where the barrier measured slower (ARCHITECTURE.md, measured
 /// alternatives). The offset is unchanged; miri, which cannot run `asm!`, skips it.
 #[inline(always)]
-pub(crate) fn entry_ptr<S: Simd, J: JointIndex, const K: usize>(
-    g: &Gather<'_, S, J, K>,
+pub(crate) fn entry_ptr<S: Simd, J: JointIndex, const K: usize, E: PaletteEntry>(
+    g: &Gather<'_, S, J, K, E>,
     k: usize,
     i: usize,
 ) -> *const f32 {

@@ -4,7 +4,7 @@
 use core::arch::x86_64::*;
 
 use crate::lanes::{Gather, Simd};
-use crate::palette::JointMatrix;
+use crate::palette::{DualQuat, JointMatrix};
 use crate::streams::JointIndex;
 
 /// Proof that SSE2 is available (it is on every x86_64 CPU).
@@ -24,6 +24,15 @@ pub(super) fn transpose4(a: __m128, b: __m128, c: __m128, d: __m128) -> [__m128;
         let t3 = _mm_unpackhi_ps(c, d); // c2 d2 c3 d3
         [_mm_movelh_ps(t0, t2), _mm_movehl_ps(t2, t0), _mm_movelh_ps(t1, t3), _mm_movehl_ps(t3, t1)]
     }
+}
+
+/// Entry `i`'s real part (`half` 0) or dual part (`half` 4).
+#[inline(always)]
+fn dq_half<J: JointIndex>(g: &Gather<'_, Sse2, J, 1, DualQuat>, i: usize, half: usize) -> __m128 {
+    // SAFETY: `Gather` guarantees the offset addresses a whole 32-byte entry inside the
+    // palette, 16-byte aligned (the type's alignment): the 128-bit load at +0 or +16
+    // bytes is in bounds and aligned. SSE2 is part of the x86_64 baseline.
+    unsafe { _mm_load_ps(super::entry_ptr(g, 0, i).add(half)) }
 }
 
 impl Simd for Sse2 {
@@ -127,6 +136,12 @@ impl Simd for Sse2 {
     fn mat_add(self, a: [__m128; 3], b: [__m128; 3]) -> [__m128; 3] {
         // SAFETY: SSE2 is part of the x86_64 baseline.
         unsafe { [_mm_add_ps(a[0], b[0]), _mm_add_ps(a[1], b[1]), _mm_add_ps(a[2], b[2])] }
+    }
+    #[inline(always)]
+    fn dq_transpose<J: JointIndex>(self, g: &Gather<'_, Self, J, 1, DualQuat>) -> [__m128; 8] {
+        let r = transpose4(dq_half(g, 0, 0), dq_half(g, 1, 0), dq_half(g, 2, 0), dq_half(g, 3, 0));
+        let d = transpose4(dq_half(g, 0, 4), dq_half(g, 1, 4), dq_half(g, 2, 4), dq_half(g, 3, 4));
+        [r[0], r[1], r[2], r[3], d[0], d[1], d[2], d[3]]
     }
     #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> [__m128; 3]) -> [__m128; 12] {
