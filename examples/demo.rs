@@ -11,19 +11,24 @@
 //! 2. skins positions and normals of the whole mesh with [`skinning::skin_compact`] (or
 //!    the backend named by `--backend`) on influences compacted once at load time (each
 //!    vertex's non-zero weights first: the report prints how many vertices have 1–4),
-//!    timing palette and skinning separately;
+//!    timing palette and skinning separately; with `--method dqs` it converts each
+//!    frame's palette to dual quaternions ([`skinning::dual_quats_from_matrices`], timed
+//!    with the palette) and skins with dual quaternion skinning instead;
 //! 3. prints a report: mesh size, backend, median skinning throughput, palette time, and a
 //!    checksum of the last frame, which is the same on every backend (the report also
 //!    re-skins the last frame with every available backend and compares the bits, and
 //!    with the plain [`skinning::skin`] on all four slots, which must give equal values);
-//! 4. writes the last frame as a Wavefront OBJ and a 1200×800 PNG made by a small software
-//!    rasterizer: the rest pose coloured by skin weights (each joint a colour, blended by
-//!    the vertex's weights) on the left, the posed frame on the right.
+//! 4. writes the last frame as a Wavefront OBJ and a 1200×1200 PNG made by a small
+//!    software rasterizer: the rest pose coloured by skin weights (each joint a colour,
+//!    blended by the vertex's weights) on the left, the posed frame on the right, and
+//!    below them a limb twisted half a turn between two joints, skinned with LBS (left:
+//!    the candy wrapper) and with DQS (right), see `demo/twist.rs`.
 //!
 //! ```text
-//! cargo run --release --example demo [-- [--frames N] [--out DIR] [--backend NAME]]
+//! cargo run --release --example demo [-- [--frames N] [--out DIR] [--backend NAME] [--method M]]
 //!
 //!   --frames N      frames to animate at 60 fps (default 240, four walk cycles)
+//!   --method M      lbs (linear blend skinning, default) or dqs (dual quaternions)
 //!   --out DIR       directory for skinning-demo.obj and skinning-demo.png
 //!                   (default target/demo, relative to the working directory)
 //!   --backend NAME  skin with this backend instead of the detected one:
@@ -43,8 +48,8 @@ use std::time::{Duration, Instant};
 use glam::{Affine3A, Vec3, Vec3A};
 use skinning::skeleton::ArticulatedBody;
 use skinning::{
-    Backend, CompactBuffer, Influences, JointMatrix, SkinInput, SkinOptions, SkinOutput,
-    Vec3Buffer, Vec3Planes,
+    Backend, CompactBuffer, DualQuat, Influences, JointMatrix, SkinInput, SkinOptions, SkinOutput,
+    Vec3Buffer, Vec3Planes, WeightSumPolicy,
 };
 
 #[path = "demo/character.rs"]
@@ -53,17 +58,22 @@ mod character;
 mod output;
 #[path = "demo/raster.rs"]
 mod raster;
+#[path = "demo/twist.rs"]
+mod twist;
 #[path = "demo/walk.rs"]
 mod walk;
 
 /// Frames per second of the animation clock.
 const FPS: f32 = 60.0;
-/// Size of the picture.
+/// Size of the character's part of the picture; the twisted limbs go below it.
 const IMAGE_SIZE: (usize, usize) = (1200, 800);
+/// Height of the twisted-limb strip.
+const TWIST_HEIGHT: usize = 400;
 
 const USAGE: &str = "\
-usage: cargo run --release --example demo [-- [--frames N] [--out DIR] [--backend NAME]]
+usage: cargo run --release --example demo [-- [--frames N] [--out DIR] [--backend NAME] [--method M]]
   --frames N      frames to animate at 60 fps (default 240)
+  --method M      lbs (default) or dqs (dual quaternion skinning)
   --out DIR       output directory (default target/demo)
   --backend NAME  force a backend: scalar, sse2, avx2, avx512, neon, simd128, portable";
 
@@ -72,11 +82,13 @@ struct Args {
     frames: usize,
     out: PathBuf,
     backend: Option<Backend>,
+    dqs: bool,
 }
 
 /// Parses the command line; `Ok(None)` means `--help` was printed.
 fn parse_args() -> Result<Option<Args>, String> {
-    let mut args = Args { frames: 240, out: PathBuf::from("target/demo"), backend: None };
+    let mut args =
+        Args { frames: 240, out: PathBuf::from("target/demo"), backend: None, dqs: false };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
         let (flag, inline) = match arg.split_once('=') {
@@ -100,6 +112,13 @@ fn parse_args() -> Result<Option<Args>, String> {
             }
             "--out" => args.out = PathBuf::from(value("--out")?),
             "--backend" => args.backend = Some(parse_backend(&value("--backend")?)?),
+            "--method" => {
+                args.dqs = match value("--method")?.as_str() {
+                    "lbs" => false,
+                    "dqs" => true,
+                    other => return Err(format!("--method: expected lbs or dqs, got `{other}`")),
+                }
+            }
             other => return Err(format!("unknown argument `{other}`")),
         }
     }
@@ -243,6 +262,7 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     let mut omega = vec![Vec3A::ZERO; joints];
     let mut world = vec![Affine3A::IDENTITY; joints];
     let mut palette = vec![JointMatrix::IDENTITY; joints];
+    let mut dq_palette = vec![DualQuat::IDENTITY; joints];
     let mut out_pos = Vec3Buffer::zeroed(vertices);
     let mut out_nrm = Vec3Buffer::zeroed(vertices);
     let mut skin_times = Vec::with_capacity(args.frames);
@@ -253,10 +273,23 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
             let root = walk::pose(&ch.rig, frame as f32 / FPS, &mut omega);
             let t0 = Instant::now();
             body.compute_palette(&omega, root, &mut world, &mut palette)?;
+            if args.dqs {
+                skinning::dual_quats_from_matrices(&palette, &mut dq_palette)?;
+            }
             let t1 = Instant::now();
-            match args.backend {
-                Some(b) => b.skin_compact(&palette, &compacted, &input, &mut output, options)?,
-                None => skinning::skin_compact(&palette, &compacted, &input, &mut output, options)?,
+            match (args.backend, args.dqs) {
+                (Some(b), false) => {
+                    b.skin_compact(&palette, &compacted, &input, &mut output, options)?
+                }
+                (Some(b), true) => {
+                    b.skin_compact(&dq_palette, &compacted, &input, &mut output, options)?
+                }
+                (None, false) => {
+                    skinning::skin_compact(&palette, &compacted, &input, &mut output, options)?
+                }
+                (None, true) => {
+                    skinning::skin_compact(&dq_palette, &compacted, &input, &mut output, options)?
+                }
             }
             let t2 = Instant::now();
             palette_times.push(t1 - t0);
@@ -275,7 +308,11 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     for b in Backend::available() {
         let mut output =
             SkinOutput::new(check_pos.planes_mut()).with_normals(check_nrm.planes_mut());
-        b.skin_compact(&palette, &compacted, &input, &mut output, options)?;
+        if args.dqs {
+            b.skin_compact(&dq_palette, &compacted, &input, &mut output, options)?;
+        } else {
+            b.skin_compact(&palette, &compacted, &input, &mut output, options)?;
+        }
         if checksum(check_pos.planes(), check_nrm.planes()).hash != sum.hash {
             mismatches.push(b.name());
         }
@@ -285,7 +322,11 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     let plain_equal = {
         let mut output =
             SkinOutput::new(check_pos.planes_mut()).with_normals(check_nrm.planes_mut());
-        backend.skin(&palette, &influences, &input, &mut output, options)?;
+        if args.dqs {
+            backend.skin(&dq_palette, &influences, &input, &mut output, options)?;
+        } else {
+            backend.skin(&palette, &influences, &input, &mut output, options)?;
+        }
         let eq = |a: Vec3Planes<'_>, b: Vec3Planes<'_>| a.planes() == b.planes();
         eq(check_pos.planes(), posed_pos) && eq(check_nrm.planes(), posed_nrm)
     };
@@ -322,6 +363,7 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
             },
         ],
     );
+    let (image, thinnest) = with_twisted_limbs(image, backend)?;
     let picture = output::write_image(&stem, &image)
         .map_err(|e| format!("cannot write the picture next to {}: {e}", stem.display()))?;
     let render_time = render_start.elapsed();
@@ -338,7 +380,8 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
         .sum::<usize>() as f64
         / vertices.max(1) as f64;
     let chosen = if args.backend.is_some() { "forced by --backend" } else { "detected" };
-    println!("skinning demo: linear blend skinning of a procedural walking character");
+    let method = if args.dqs { "dual quaternion skinning" } else { "linear blend skinning" };
+    println!("skinning demo: {method} of a procedural walking character");
     println!(
         "  character    {} vertices, {} triangles, {joints} joints (built in {:.0} ms)",
         thousands(vertices),
@@ -375,8 +418,9 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
         vertices as f64 / skin.as_secs_f64().max(1e-12) / 1e6
     );
     println!(
-        "  palette      {:.2} us/frame median ({joints} joints, compute_palette)",
-        pal.as_secs_f64() * 1e6
+        "  palette      {:.2} us/frame median ({joints} joints, compute_palette{})",
+        pal.as_secs_f64() * 1e6,
+        if args.dqs { " + dual_quats_from_matrices" } else { "" }
     );
     println!(
         "  last frame   #{last}: edge length posed/rest {stretch_lo:.2}..{stretch_hi:.2}, {}",
@@ -403,6 +447,11 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
         image.height,
         render_time.as_secs_f64() * 1e3
     );
+    println!(
+        "               below: a limb twisted 180°, thinnest ring LBS {:.1} % / DQS {:.1} % of the rest radius",
+        thinnest.0 * 100.0,
+        thinnest.1 * 100.0
+    );
     if !mismatches.is_empty() {
         return Err("backends disagree on the last frame".into());
     }
@@ -413,6 +462,44 @@ fn run(args: &Args) -> Result<(), Box<dyn Error>> {
         return Err("the skinned mesh has non-finite values".into());
     }
     Ok(())
+}
+
+/// The character's picture with the twisted-limb strip below it: LBS on the left, DQS
+/// on the right (the same limb, the same two joints). Returns the picture and the
+/// thinnest ring of each, relative to the rest radius.
+fn with_twisted_limbs(
+    image: raster::Image,
+    backend: Backend,
+) -> Result<(raster::Image, (f32, f32)), Box<dyn Error>> {
+    let limb = twist::limb(joint_color);
+    let (matrices, dq) = twist::palettes()?;
+    let [j0, j1] = &limb.joints;
+    let [w0, w1] = &limb.weights;
+    let infl = Influences::new(&[j0, j1], &[w0, w1], 2, WeightSumPolicy::DEFAULT)?;
+    let input = SkinInput::new(limb.positions.planes()).with_normals(limb.normals.planes());
+    let n = infl.len();
+    let (mut lp, mut ln) = (Vec3Buffer::zeroed(n), Vec3Buffer::zeroed(n));
+    let (mut dp, mut dn) = (Vec3Buffer::zeroed(n), Vec3Buffer::zeroed(n));
+    let o = SkinOptions::default();
+    let mut out = SkinOutput::new(lp.planes_mut()).with_normals(ln.planes_mut());
+    backend.skin(&matrices, &infl, &input, &mut out, o)?;
+    let mut out = SkinOutput::new(dp.planes_mut()).with_normals(dn.planes_mut());
+    backend.skin(&dq, &infl, &input, &mut out, o)?;
+    let mesh = |positions, normals| raster::Mesh {
+        positions,
+        normals,
+        albedo: &limb.albedo,
+        triangles: &limb.triangles,
+    };
+    let strip = raster::render(
+        image.width,
+        TWIST_HEIGHT,
+        &[mesh(lp.planes(), ln.planes()), mesh(dp.planes(), dn.planes())],
+    );
+    let thinnest = (twist::thinnest_ring(lp.planes()), twist::thinnest_ring(dp.planes()));
+    let mut rgb = image.rgb;
+    rgb.extend_from_slice(&strip.rgb);
+    Ok((raster::Image { width: image.width, height: image.height + TWIST_HEIGHT, rgb }, thinnest))
 }
 
 fn main() -> ExitCode {

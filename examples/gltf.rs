@@ -6,7 +6,8 @@
 //!
 //! ```text
 //! cargo run --release --example gltf -- MODEL.glb [--anim I] [--time T | --fraction F]
-//!                                      [--compact | --reorder] [--out FILE.bin] [--obj FILE.obj]
+//!                                      [--compact | --reorder] [--method lbs|dqs]
+//!                                      [--out FILE.bin] [--obj FILE.obj]
 //!
 //!   --anim I        sample animation I (default: none, the rest pose as authored)
 //!   --time T        at T seconds (default 0); outside the key range the keys clamp
@@ -14,6 +15,9 @@
 //!   --compact       skin with `skin_compact` on the compacted influences
 //!   --reorder       the same on each primitive reordered by count (what an importer would
 //!                   store), outputs put back in accessor order
+//!   --method M      lbs (linear blend skinning, default) or dqs: each skin's palette
+//!                   converted to dual quaternions (an error naming the joint if one of its
+//!                   matrices scales or shears) and skinned with dual quaternion skinning
 //!   --out FILE.bin  write the world-space positions (layout below)
 //!   --obj FILE.obj  write the skinned primitives as a Wavefront OBJ (one `o` each)
 //! ```
@@ -61,7 +65,7 @@ fn main() -> std::process::ExitCode {
 }
 
 #[cfg(not(target_arch = "wasm32"))]
-const USAGE: &str = "usage: gltf MODEL.glb [--anim I] [--time T | --fraction F] [--compact | --reorder] [--out FILE.bin] [--obj FILE.obj]";
+const USAGE: &str = "usage: gltf MODEL.glb [--anim I] [--time T | --fraction F] [--compact | --reorder] [--method lbs|dqs] [--out FILE.bin] [--obj FILE.obj]";
 
 #[cfg(not(target_arch = "wasm32"))]
 fn run() -> Result<(), String> {
@@ -71,6 +75,7 @@ fn run() -> Result<(), String> {
     let (mut model, mut anim, mut time, mut fraction, mut out, mut obj) =
         (None, None, None, None, None, None);
     let mut mode = pipeline::Mode::Plain;
+    let mut method = pipeline::Method::Lbs;
     while let Some(a) = args.next() {
         let mut value = || args.next().ok_or(format!("{a} needs a value\n{USAGE}"));
         let number = |v: String| v.parse::<f64>().map_err(|e| format!("{a} {v}: {e}"));
@@ -83,6 +88,13 @@ fn run() -> Result<(), String> {
             "--fraction" => fraction = Some(number(value()?)?),
             "--out" => out = Some(PathBuf::from(value()?)),
             "--obj" => obj = Some(PathBuf::from(value()?)),
+            "--method" => {
+                method = match value()?.as_str() {
+                    "lbs" => pipeline::Method::Lbs,
+                    "dqs" => pipeline::Method::Dqs,
+                    other => return Err(format!("--method: expected lbs or dqs, got {other}")),
+                }
+            }
             "--compact" if mode == pipeline::Mode::Plain => mode = pipeline::Mode::Compact,
             "--reorder" if mode == pipeline::Mode::Plain => mode = pipeline::Mode::Reorder,
             "--compact" | "--reorder" => {
@@ -115,7 +127,7 @@ fn run() -> Result<(), String> {
             Some((i, t))
         }
     };
-    let frame = m.frame_mode(sample, mode)?;
+    let frame = m.frame_with(sample, mode, method)?;
     if frame.skinned.is_empty() {
         return Err(format!("{}: no node has both a mesh and a skin", path.display()));
     }
@@ -132,7 +144,7 @@ fn run() -> Result<(), String> {
         };
         println!(
             "node {} mesh {} primitive {}: {} vertices, skin {} ({} joints), {} influences \
-             ({} joints, {} weights), {streams}, backend {backend}, {when}",
+             ({} joints, {} weights), {streams}, {}, backend {backend}, {when}",
             s.node,
             s.mesh,
             s.primitive,
@@ -142,6 +154,7 @@ fn run() -> Result<(), String> {
             s.influences,
             s.joint_type,
             s.weight_type,
+            if method == pipeline::Method::Dqs { "DQS" } else { "LBS" },
         );
         let counts: Vec<String> =
             (1..=s.influences).map(|c| format!("{}", s.histogram[c])).collect();

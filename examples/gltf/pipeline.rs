@@ -23,9 +23,9 @@ use gltf::mesh::Semantic;
 use skinning::gltf::{GltfSkeleton, cast_elements, copy_strided, inverse_binds_from_column_major};
 use skinning::skeleton::Trs;
 use skinning::{
-    Aabb, AnyInfluenceBuffer, AosInput, AosOutput, CompactBuffer, Influences, InfluencesVisitor,
-    JointIndex, JointMatrix, JointSet, SkinInfluences, SkinOptions, Unorm8, Unorm16, VertexOrder,
-    Weight, WeightSet, WeightSumPolicy,
+    Aabb, AnyInfluenceBuffer, AosInput, AosOutput, CompactBuffer, DualQuat, Influences,
+    InfluencesVisitor, JointIndex, JointMatrix, JointSet, SkinInfluences, SkinOptions, Unorm8,
+    Unorm16, VertexOrder, Weight, WeightSet, WeightSumPolicy, dual_quats_from_matrices,
 };
 
 /// How a channel interpolates (glTF `sampler.interpolation`).
@@ -529,9 +529,21 @@ impl Model {
 
     /// [`Model::frame`] through the chosen skinning path.
     pub fn frame_mode(&self, anim: Option<(usize, f64)>, mode: Mode) -> Result<Frame, String> {
+        self.frame_with(anim, mode, Method::Lbs)
+    }
+
+    /// [`Model::frame`] through the chosen path with the chosen method: with
+    /// [`Method::Dqs`] each skin's palette is converted to dual quaternions first
+    /// (an error naming the joint if one of its matrices is not rigid).
+    pub fn frame_with(
+        &self,
+        anim: Option<(usize, f64)>,
+        mode: Mode,
+        method: Method,
+    ) -> Result<Frame, String> {
         let locals = self.node_locals(anim)?;
         let palettes = self.palettes(&locals)?;
-        let skinned = self.skin_all_mode(&palettes, mode)?;
+        let skinned = self.skin_all_with(&palettes, mode, method)?;
         Ok(Frame { palettes, skinned })
     }
 
@@ -549,6 +561,16 @@ impl Model {
         palettes: &[Vec<JointMatrix>],
         mode: Mode,
     ) -> Result<Vec<Skinned>, String> {
+        self.skin_all_with(palettes, mode, Method::Lbs)
+    }
+
+    /// [`Model::skin_all_mode`] with the chosen method.
+    pub fn skin_all_with(
+        &self,
+        palettes: &[Vec<JointMatrix>],
+        mode: Mode,
+        method: Method,
+    ) -> Result<Vec<Skinned>, String> {
         let mut out = Vec::new();
         for node in self.doc.nodes() {
             let (Some(mesh), Some(skin)) = (node.mesh(), node.skin()) else { continue };
@@ -565,7 +587,17 @@ impl Model {
                     )
                 };
                 let palette = &palettes[skin.index()];
-                let mut s = self.skin_primitive(&prim, palette, mode).map_err(what)?;
+                let dq = match method {
+                    Method::Lbs => None,
+                    Method::Dqs => {
+                        let mut dq = vec![DualQuat::IDENTITY; palette.len()];
+                        dual_quats_from_matrices(palette, &mut dq)
+                            .map_err(|e| format!("skin {}: {e}", skin.index()))?;
+                        Some(dq)
+                    }
+                };
+                let mut s =
+                    self.skin_primitive(&prim, palette, dq.as_deref(), mode).map_err(what)?;
                 (s.node, s.mesh, s.primitive, s.skin) =
                     (node.index(), mesh.index(), prim.index(), skin.index());
                 out.push(s);
@@ -578,6 +610,7 @@ impl Model {
         &self,
         prim: &gltf::Primitive,
         palette: &[JointMatrix],
+        dq: Option<&[DualQuat]>,
         mode: Mode,
     ) -> Result<Skinned, String> {
         let attr = |s: Semantic| prim.get(&s);
@@ -605,7 +638,7 @@ impl Model {
         let mut infl = AnyInfluenceBuffer::from_gltf(&sets, palette.len(), policy)
             .map_err(|e| e.to_string())?;
         infl.normalize();
-        let job = Job { palette, pos: &pos, nrm: nrm.as_deref(), tan: tan.as_deref(), mode };
+        let job = Job { palette, dq, pos: &pos, nrm: nrm.as_deref(), tan: tan.as_deref(), mode };
         let mut s = infl.view().visit(job)?;
         s.triangles = self.triangles(prim, pos.len());
         Ok(s)
@@ -653,9 +686,20 @@ pub enum Mode {
     Reorder,
 }
 
-/// One primitive's bind-pose streams and its skin's palette.
+/// How each primitive is skinned: linear blend or dual quaternion skinning.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// The skin's matrix palette (`--method lbs`, the default).
+    Lbs,
+    /// The same palette as dual quaternions (`--method dqs`).
+    Dqs,
+}
+
+/// One primitive's bind-pose streams and its skin's palette (and its dual quaternions
+/// when skinning with DQS).
 struct Job<'a> {
     palette: &'a [JointMatrix],
+    dq: Option<&'a [DualQuat]>,
     pos: &'a [[f32; 3]],
     nrm: Option<&'a [[f32; 3]]>,
     tan: Option<&'a [[f32; 4]]>,
@@ -671,8 +715,10 @@ impl InfluencesVisitor for Job<'_> {
         let compact = CompactBuffer::new(infl);
         let streams = AosInput { positions: self.pos, normals: self.nrm, tangents: self.tan };
         let (positions, normals, tangents, bounds) = match self.mode {
-            Mode::Plain => skin_streams(self.palette, infl, streams).map_err(e)?,
-            Mode::Compact => skin_streams(self.palette, &compact.view(), streams).map_err(e)?,
+            Mode::Plain => skin_streams(self.palette, self.dq, infl, streams).map_err(e)?,
+            Mode::Compact => {
+                skin_streams(self.palette, self.dq, &compact.view(), streams).map_err(e)?
+            }
             // What an importer stores: the vertices sorted by count. The inputs are put
             // in that order, the outputs back in the accessor's.
             Mode::Reorder => {
@@ -687,7 +733,7 @@ impl InfluencesVisitor for Job<'_> {
                     tangents: tan.as_deref(),
                 };
                 let (p, n, t, b) =
-                    skin_streams(self.palette, &sorted.view(), streams).map_err(e)?;
+                    skin_streams(self.palette, self.dq, &sorted.view(), streams).map_err(e)?;
                 (
                     restore(&order, &p).map_err(e)?,
                     n.map(|n| restore(&order, &n)).transpose().map_err(e)?,
@@ -720,9 +766,11 @@ impl InfluencesVisitor for Job<'_> {
 type Streams = (Vec<[f32; 3]>, Option<Vec<[f32; 3]>>, Option<Vec<[f32; 4]>>, Aabb);
 
 /// Skins the bind-pose streams as glTF stores them (interleaved) straight into
-/// interleaved outputs, and returns their box.
+/// interleaved outputs, and returns their box: with the dual quaternions when given,
+/// else with the matrices.
 fn skin_streams(
     palette: &[JointMatrix],
+    dq: Option<&[DualQuat]>,
     infl: &impl SkinInfluences,
     input: AosInput<'_, [f32; 3], [f32; 4]>,
 ) -> Result<Streams, skinning::Error> {
@@ -737,7 +785,11 @@ fn skin_streams(
         tangents: t.as_deref_mut(),
         bounds: Some(&mut bounds),
     };
-    skinning::skin_aos(palette, infl, &input, &mut output, SkinOptions::default())?;
+    let o = SkinOptions::default();
+    match dq {
+        Some(dq) => skinning::skin_aos(dq, infl, &input, &mut output, o)?,
+        None => skinning::skin_aos(palette, infl, &input, &mut output, o)?,
+    }
     Ok((p, nr, t, bounds))
 }
 
