@@ -6,8 +6,12 @@
 //!   `benches/ozz-rs.sh` (nightly, `--cfg skinning_ozz_rs`), also `ozz_rs`
 //!   (ozz-animation-rs's `SkinningJob`) in the P and P+N groups.
 //! - `skin_q/pn/k{1,2,4,8}`: the quantised case, u8 joints and normalised u16 weights.
+//! - `dqs/{p,pn}/k{1,4,8}`: dual quaternion skinning on every backend, beside the
+//!   detected backend's LBS and `naive_glam DQS` (the per-vertex glam `Quat` loop), at
+//!   10k and 1M vertices.
 //! - `palette/{64,256}`: C_i = C_parent·L_i and K_i = C_i·B_i⁻¹, the crate's
-//!   `Skeleton::compute_palette` against a naive glam `Mat4` loop.
+//!   `Skeleton::compute_palette` against a naive glam `Mat4` loop, and
+//!   `dual_quats_from_matrices` (the per-frame conversion DQS adds).
 //!
 //! Throughput is in vertices (joints for the palette), so criterion prints elements/s.
 //! Every benchmark checks its output against the scalar backend before it is timed.
@@ -24,7 +28,7 @@ use std::time::Duration;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::{Affine3A, Mat4, Quat};
 use skinning::skeleton::Skeleton;
-use skinning::{JointIndex, JointMatrix, Weight};
+use skinning::{Backend, DualQuat, JointIndex, JointMatrix, Weight};
 
 mod common;
 use common::{Engine, Outputs, Rng, Scene, Streams};
@@ -40,8 +44,19 @@ fn group<J: JointIndex, W: Weight>(
     engines: &[Engine],
     scene: impl Fn(usize) -> Scene<J, W>,
 ) {
+    group_at(c, name, streams, engines, &SIZES, scene);
+}
+
+fn group_at<J: JointIndex, W: Weight>(
+    c: &mut Criterion,
+    name: &str,
+    streams: Streams,
+    engines: &[Engine],
+    sizes: &[usize],
+    scene: impl Fn(usize) -> Scene<J, W>,
+) {
     let mut g = c.benchmark_group(name);
-    for n in SIZES {
+    for &n in sizes {
         let s = scene(n);
         let mut out = Outputs::new(n);
         g.throughput(Throughput::Elements(n as u64));
@@ -74,6 +89,18 @@ fn skin(c: &mut Criterion) {
     for k in SLOTS {
         let name = format!("skin_q/pn/k{k}");
         group(c, &name, Streams::Pn, &engines, |n| common::scene_quantised(n, k, BONES));
+    }
+}
+
+fn dqs(c: &mut Criterion) {
+    let mut engines: Vec<Engine> = Backend::available().map(Engine::Dqs).collect();
+    engines.extend([Engine::Crate(Backend::detect()), Engine::NaiveGlamDqs]);
+    for streams in [Streams::P, Streams::Pn] {
+        for k in [1, 4, 8] {
+            let name = format!("dqs/{}/k{k}", streams.name());
+            let scene = |n| common::scene(n, k, BONES);
+            group_at(c, &name, streams, &engines, &[10_000, 1_000_000], scene);
+        }
     }
 }
 
@@ -133,6 +160,10 @@ fn palette(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("naive_glam", joints), |b| {
             b.iter(|| naive_palette(&parents, black_box(&locals4), &binds4, &mut world4, &mut pal4))
         });
+        let mut dq = vec![DualQuat::IDENTITY; joints];
+        g.bench_function(BenchmarkId::new("dual_quats_from_matrices", joints), |b| {
+            b.iter(|| skinning::dual_quats_from_matrices(black_box(&pal), &mut dq).unwrap())
+        });
     }
     g.finish();
 }
@@ -144,6 +175,6 @@ criterion_group! {
         .warm_up_time(Duration::from_millis(200))
         .measurement_time(Duration::from_millis(500))
         .without_plots();
-    targets = skin, palette
+    targets = skin, dqs, palette
 }
 criterion_main!(benches);

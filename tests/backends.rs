@@ -700,6 +700,12 @@ macro_rules! backend_tests {
             fn non_finite_palette_entries_agree() {
                 if available() {
                     check_non_finite_palettes($backend, false);
+                }
+            }
+
+            #[test]
+            fn dqs_non_finite_palette_entries_agree() {
+                if available() {
                     check_non_finite_palettes($backend, true);
                 }
             }

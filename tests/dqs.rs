@@ -107,8 +107,8 @@ fn reference(
     for &(j, w) in influences {
         let (r, d) = q(j);
         let w = if first.dot(r) < 0.0 { -f64::from(w) } else { f64::from(w) };
-        b0 = b0 + r * w;
-        be = be + d * w;
+        b0 += r * w;
+        be += d * w;
     }
     let len = b0.length();
     let (c0, ce) = (b0 / len, be / len);

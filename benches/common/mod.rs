@@ -605,8 +605,8 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
             for &(j, w) in jw {
                 let (rj, dj) = self.quats[usize::from(j)];
                 let w = if r0.dot(rj) < 0.0 { -w } else { w };
-                r = r + rj * w;
-                d = d + dj * w;
+                r += rj * w;
+                d += dj * w;
             }
             let len = r.length();
             let (r, d) = (r / len, d / len);

@@ -198,13 +198,15 @@ pub fn skin_dq<J: ModelJoint, W: ModelWeight>(
             let q0 = q(0);
             let w0 = weights[0][v].dequantised();
             let mut b = q0.map(|c| w0 * c);
+            // `k` indexes the joint and the weight planes.
+            #[allow(clippy::needless_range_loop)]
             for k in 1..joints.len() {
                 let qk = q(k);
                 let d = ((q0[0] * qk[0] + q0[1] * qk[1]) + q0[2] * qk[2]) + q0[3] * qk[3];
                 let w = weights[k][v].dequantised();
                 let w = if d < 0.0 { -w } else { w };
-                for c in 0..8 {
-                    b[c] += w * qk[c];
+                for (b, q) in b.iter_mut().zip(qk) {
+                    *b += w * q;
                 }
             }
             // 3. The rigid matrix, term by term as the contract writes it.
