@@ -405,8 +405,10 @@ impl core::fmt::Display for Backend {
     }
 }
 
-/// Linear blend skinning: `x = Σ_k w_k · K[j_k] · X` for every vertex, with the fastest
-/// backend available (see [`Backend::detect`]).
+/// Skins every vertex with the fastest backend available (see [`Backend::detect`]):
+/// linear blend skinning `x = Σ_k w_k · K[j_k] · X` with a [`JointMatrix`](crate::JointMatrix)
+/// palette, dual quaternion skinning with a [`DualQuat`](crate::DualQuat) palette (the
+/// palette's element type picks the method; [`crate::contract`] states both).
 ///
 /// Checks, in O(1): every given input and output stream has `influences.len()`
 /// vertices (input normals and tangents too when their output is off), each requested

@@ -8,12 +8,17 @@
 //! `core::simd` ([`Backend`]). Every backend follows the same arithmetic order, so every
 //! backend returns the same bits.
 //!
+//! Dual quaternion skinning runs on the same kernel family and streams: convert the
+//! palette with [`dual_quats_from_matrices`] and pass the [`DualQuat`] palette to the
+//! same entry points ([`dual_quat`] has the scale policy, [`contract`] its arithmetic).
+//!
 //! # Pipeline
 //! - [`math`]: axis-angle rotations R(ω), rotation about a point A(ω, P), rotation about a
 //!   rotated axis, intrinsic and extrinsic chains.
 //! - [`skeleton`]: hierarchies, inverse bind matrices, local → model → palette
 //!   (C_i = C_parent·L_i, K_i = C_i·B_i⁻¹) and articulated bodies (A_i = A_parent·A(ω_i, P_i)).
-//! - [`palette`]: the [`JointMatrix`] layout the kernels read.
+//! - [`palette`]: the [`JointMatrix`] layout the kernels read; [`dual_quat`]: the
+//!   [`DualQuat`] one and the conversion.
 //! - [`streams`]: vertex planes, influence planes, validation and conversions.
 //! - [`skin`] / [`Backend::skin`]: the kernel.
 //!

@@ -1318,3 +1318,38 @@ fn display_of_every_stream() {
         assert!(e.to_string().contains(&s.to_string()), "{e}");
     }
 }
+
+#[test]
+fn dual_quats_from_non_rigid_matrices() {
+    let rigid = JointMatrix::from(Affine3A::from_rotation_translation(
+        glam::Quat::from_rotation_y(0.7),
+        Vec3::new(1.0, 2.0, 3.0),
+    ));
+    let mut nan = rigid;
+    nan.rows[2][1] = f32::NAN;
+    let shear = Mat3A::from_cols(Vec3A::X, Vec3A::new(0.01, 1.0, 0.0), Vec3A::Z);
+    let cases = [
+        (JointMatrix::from(Affine3A::from_scale(Vec3::new(1.0, 1.001, 1.0))), false),
+        (JointMatrix::from(Affine3A::from_scale(Vec3::new(1.0, -1.0, 1.0))), false),
+        (JointMatrix::from(Affine3A::from_mat3(shear.into())), false),
+        (nan, true),
+    ];
+    for (bad, is_nan) in cases {
+        // The bad matrix is joint 2 of 3: the error names it and writes nothing.
+        let matrices = [rigid, JointMatrix::IDENTITY, bad];
+        let sentinel = DualQuat { real: [9.0; 4], dual: [9.0; 4] };
+        let mut out = [sentinel; 3];
+        match dual_quats_from_matrices(&matrices, &mut out) {
+            Err(Error::NotRigid { joint: 2, deviation }) => {
+                assert_eq!(deviation.is_nan(), is_nan, "{bad:?}: {deviation}");
+                assert!(is_nan || deviation > RIGID_TOLERANCE, "{deviation}");
+            }
+            other => panic!("{bad:?}: {other:?}"),
+        }
+        assert_eq!(out, [sentinel; 3], "written on error");
+    }
+    // Too short an output: a length error naming the palette, nothing written.
+    let mut out = [DualQuat::IDENTITY; 1];
+    let e = dual_quats_from_matrices(&[rigid, rigid], &mut out).unwrap_err();
+    assert_eq!(e, Error::LengthMismatch { stream: Stream::Palette, expected: 2, found: 1 });
+}
