@@ -71,6 +71,7 @@ SKIN_FLAGS = {
     "raw_vertices": 1 << 11,
     "huge_joint_count": 1 << 12,
     "big_palette": 1 << 13,
+    "dqs": 1 << 14,
 }
 JOINT_TYPES = {"u8": 0, "u16": 1}
 WEIGHT_TYPES = {"f32": 0, "unorm8": 1, "unorm16": 2}
@@ -195,6 +196,14 @@ def skin_cases():
                     flags=["sum_checked", *all_streams] + (["renormalize"] if k % 2 else []),
                     mats=bend,
                 )
+    # Dual quaternion skinning: every slot count, both joint types, every stream.
+    for jt in JOINT_TYPES:
+        for k in range(1, 9):
+            cases[f"dqs-{jt}-k{k}"] = dict(
+                joints=jt, slots=k, n=17 + k,
+                flags=["dqs", "sum_checked", *all_streams] + (["renormalize"] if k % 2 else []),
+                mats=bend,
+            )
     # Vertex counts around the lane widths (1, 4, 8, 16) and their tails.
     for n in [0, 1, 3, 4, 5, 7, 8, 9, 15, 16, 17, 31, 32, 33, 47, 63, 64, 65, 100]:
         cases[f"n{n}"] = dict(n=n, slots=2, flags=["normals_in", "normals_out"], mats=bend)

@@ -15,6 +15,8 @@
 //!   checked too, and an element left unwritten shows up as the sentinel), tangent w
 //!   copied bit for bit, and no unrequested plane touched;
 //! * unavailable backends report `BackendUnavailable` and write nothing;
+//! * with `FLAG_DQS` all of the above for dual quaternion skinning: each palette entry's
+//!   first eight floats become a `DualQuat`, and the model is the DQS contract;
 //! * the box every call asks for (`SkinOutput::with_bounds`) is exactly the NaN-skipping
 //!   min/max of the positions written (zeros as `+0.0`), and is untouched on error;
 //! * the same call cut in two at a vertex the flags pick, through the sub-range views
@@ -68,6 +70,7 @@ const FLAG_RAW_PALETTE: u16 = 1 << 10;
 const FLAG_RAW_VERTICES: u16 = 1 << 11;
 const FLAG_HUGE_JOINT_COUNT: u16 = 1 << 12;
 const FLAG_BIG_PALETTE: u16 = 1 << 13;
+const FLAG_DQS: u16 = 1 << 14;
 
 /// Two sentinels, alternated between runs: an element a backend forgot to write keeps
 /// one of them, which no reference value matches (and the two runs then disagree).
@@ -124,6 +127,14 @@ fn run<J: FuzzJoint, W: FuzzWeight>(b: &mut Bytes<'_>) {
     // Small palettes unless asked: building 65,536 entries costs every execution.
     let palette_len = usize::from(b.u16()) % if has(FLAG_BIG_PALETTE) { 65_537 } else { 300 };
     let palette = palette_from(b, palette_len, has(FLAG_RAW_PALETTE));
+    // DQS: the same entries' first eight floats as dual quaternions (any values: the
+    // contract holds for every input).
+    let dq: Option<Box<[DualQuat]>> = has(FLAG_DQS).then(|| {
+        exact(palette.iter().map(|m| {
+            let e = m.to_array();
+            DualQuat { real: [e[0], e[1], e[2], e[3]], dual: [e[4], e[5], e[6], e[7]] }
+        }))
+    });
     let policy = match (has(FLAG_SUM_CHECKED), has(FLAG_CUSTOM_TOLERANCE)) {
         (false, _) => WeightSumPolicy::Unchecked,
         (true, false) => WeightSumPolicy::DEFAULT,
@@ -225,7 +236,10 @@ fn run<J: FuzzJoint, W: FuzzWeight>(b: &mut Bytes<'_>) {
             normals: nrm_out.then(|| [p(3), p(4), p(5)]),
             tangents: tan_out.then(|| [p(6), p(7), p(8), p(9)]),
         };
-        model::skin(&palette, &jp, &wp, &vertices, opts.renormalize).into_planes()
+        match &dq {
+            Some(dq) => model::skin_dq(dq, &jp, &wp, &vertices, opts.renormalize).into_planes(),
+            None => model::skin(&palette, &jp, &wp, &vertices, opts.renormalize).into_planes(),
+        }
     });
 
     let mut first_error: Option<Error> = None;
@@ -247,9 +261,11 @@ fn run<J: FuzzJoint, W: FuzzWeight>(b: &mut Bytes<'_>) {
             if tan_out {
                 output = output.with_tangents(Vec4PlanesMut::new(o6, o7, o8, o9).expect("equal"));
             }
-            match backend {
-                Some(bk) => bk.skin(&palette, &infl, &input, &mut output, opts),
-                None => skin(&palette, &infl, &input, &mut output, opts),
+            match (backend, &dq) {
+                (Some(bk), None) => bk.skin(&palette, &infl, &input, &mut output, opts),
+                (Some(bk), Some(dq)) => bk.skin(dq, &infl, &input, &mut output, opts),
+                (None, None) => skin(&palette, &infl, &input, &mut output, opts),
+                (None, Some(dq)) => skin(dq, &infl, &input, &mut output, opts),
             }
         };
         if let Some(bk) = backend
@@ -311,8 +327,14 @@ fn run<J: FuzzJoint, W: FuzzWeight>(b: &mut Bytes<'_>) {
                 assert_eq!(box_bits(&aabb), expected_box(&out), "{name}: box");
                 let bk = backend.unwrap_or_else(Backend::detect);
                 let cut = usize::from(flags).wrapping_mul(31) % (n + 1);
-                let (pieces, merged) =
-                    skin_cut(bk, cut, &palette, &infl, &input, &out_lens, nrm_out, tan_out, opts);
+                let (pieces, merged) = match &dq {
+                    None => skin_cut(
+                        bk, cut, &palette, &infl, &input, &out_lens, nrm_out, tan_out, opts,
+                    ),
+                    Some(dq) => {
+                        skin_cut(bk, cut, dq, &infl, &input, &out_lens, nrm_out, tan_out, opts)
+                    }
+                };
                 for (i, (a, b)) in out.iter().zip(&pieces).enumerate() {
                     if want[i].is_some() {
                         assert!(
@@ -354,10 +376,10 @@ fn box_bits(b: &Aabb) -> [u32; 6] {
 /// The call again as two pieces split at `cut`, each with its own box; the outputs and
 /// the merged box.
 #[allow(clippy::too_many_arguments)]
-fn skin_cut<J: FuzzJoint, W: FuzzWeight>(
+fn skin_cut<P: PaletteEntry, J: FuzzJoint, W: FuzzWeight>(
     bk: Backend,
     cut: usize,
-    palette: &[JointMatrix],
+    palette: &[P],
     infl: &Influences<'_, J, W>,
     input: &SkinInput<'_>,
     out_lens: &[usize; 10],
