@@ -105,6 +105,12 @@ impl DualQuat {
         (Self::rigid_deviation(m) <= RIGID_TOLERANCE).then(|| Self::from_matrix_unchecked(m))
     }
 
+    /// The dual quaternion of a rigid glam transform (a skeleton's world transform, say),
+    /// or `None` as for [`DualQuat::from_rigid`].
+    pub fn from_affine(a: &Affine3A) -> Option<Self> {
+        Self::from_rigid(&JointMatrix::from(*a))
+    }
+
     /// How far `m`'s 3×3 part `M` is from a rotation: `max(max |MᵀM − I|, |det M − 1|)`
     /// (0 for a rotation, about `2ε` for a scale of `1 + ε`, 2 for a reflection, NaN if
     /// `m` is not finite).
@@ -250,6 +256,7 @@ mod tests {
         let m = JointMatrix::from(Affine3A::from_rotation_translation(r, t));
         assert!(DualQuat::rigid_deviation(&m) < 1e-6);
         let q = DualQuat::from_rigid(&m).unwrap();
+        assert_eq!(DualQuat::from_affine(&Affine3A::from_rotation_translation(r, t)), Some(q));
         assert!((q.translation() - t).abs().max_element() < 1e-5);
         let back = q.to_matrix().to_array();
         for (a, b) in back.iter().zip(m.to_array()) {
