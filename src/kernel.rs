@@ -138,22 +138,57 @@ pub(crate) fn run<
     let full = n - n % S::LANES;
     let (palette, opt) = (job.palette.matrices(), Opt::of(job));
     let mut boxed = Boxed::new(s, opt);
-    {
-        let p = &mut Planes::new(job);
-        let mut at = 0;
-        while at < full {
-            let stop = boxed.stop(at, full);
-            lbs_blocks::<S, J, W, K, N, T>(s, palette, p, at, stop, opt);
-            boxed.scan(s, p, at, stop);
-            at = stop;
-        }
+    scanned(
+        s,
+        &mut boxed,
+        &mut Planes::new(job),
+        0,
+        full,
+        #[inline(always)]
+        |p, at, stop| lbs_blocks::<S, J, W, K, N, T>(s, palette, p, at, stop, opt),
+    );
+    finish(s, job, &boxed, full, None, tail);
+}
+
+/// The runs of full blocks `at..end`, each followed by the box pass over it
+/// ([`Boxed::stop`] cuts the runs; one run when the box is off).
+#[inline(always)]
+fn scanned<S: Simd, J, W>(
+    s: S,
+    boxed: &mut Boxed<S>,
+    p: &mut Planes<'_, J, W>,
+    mut at: usize,
+    end: usize,
+    mut blocks: impl FnMut(&mut Planes<'_, J, W>, usize, usize),
+) {
+    while at < end {
+        let stop = boxed.stop(at, end);
+        blocks(p, at, stop);
+        boxed.scan(s, p, at, stop);
+        at = stop;
     }
+}
+
+/// After the full blocks: the box of the lanes into the job's, then the last partial
+/// block (from `full`) through `tail`, as a plain job with `slots` slots when given
+/// (a compacted job's last group count). `tail` is the one-lane backend for every SIMD
+/// backend (it computes the same bits, by the contract), nothing for the one-lane
+/// backend itself (it has no partial block).
+#[inline(always)]
+fn finish<S: Simd, J: JointIndex, W: Weight>(
+    s: S,
+    job: &mut Job<'_, J, W>,
+    boxed: &Boxed<S>,
+    full: usize,
+    slots: Option<usize>,
+    tail: impl FnOnce(&mut Job<'_, J, W>),
+) {
     job.merge_bounds(boxed.reduce(s));
-    // The last partial block runs through `tail`: the one-lane backend for every SIMD
-    // backend (it computes the same bits, by the contract), nothing for the one-lane
-    // backend itself (it has no partial block).
-    if full < n {
+    if full < job.len {
         let mut rest = job.suffix(full);
+        if let Some(k) = slots {
+            rest.slots = k;
+        }
         tail(&mut rest);
         let b = rest.bounds;
         job.merge_bounds(b);
@@ -191,29 +226,24 @@ pub(crate) fn run_compact<S: Simd, J: JointIndex, W: Weight, const N: bool, cons
                     break next;
                 }
             };
-            while at < end {
-                let stop = boxed.stop(at, end);
-                match c {
+            scanned(
+                s,
+                &mut boxed,
+                p,
+                at,
+                end,
+                #[inline(always)]
+                |p, at, stop| match c {
                     1 => lbs_blocks::<S, J, W, 1, N, T>(s, palette, p, at, stop, opt),
                     2 => lbs_blocks::<S, J, W, 2, N, T>(s, palette, p, at, stop, opt),
                     3 => lbs_blocks::<S, J, W, 3, N, T>(s, palette, p, at, stop, opt),
                     _ => lbs_blocks::<S, J, W, COMPACT_SLOTS, N, T>(s, palette, p, at, stop, opt),
-                }
-                boxed.scan(s, p, at, stop);
-                at = stop;
-            }
-            c = next;
+                },
+            );
+            (at, c) = (end, next);
         }
     }
-    job.merge_bounds(boxed.reduce(s));
-    if full < n {
-        let k = count(full - full % GROUP);
-        let mut rest = job.suffix(full);
-        rest.slots = k;
-        tail(&mut rest);
-        let b = rest.bounds;
-        job.merge_bounds(b);
-    }
+    finish(s, job, &boxed, full, (full < n).then(|| count(full - full % GROUP)), tail);
 }
 
 /// A DQS job, plain or compacted, in one pass: the slot count is a run-time value per
@@ -234,25 +264,16 @@ pub(crate) fn run_dq<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: 
     let counts = job.counts.take();
     let count = Count { counts, n, slots };
     let mut boxed = Boxed::new(s, opt);
-    {
-        let p = &mut Planes::new(job);
-        let mut at = 0;
-        while at < full {
-            let stop = boxed.stop(at, full);
-            dq_blocks::<S, J, W, N, T>(s, palette, p, at, stop, opt, count);
-            boxed.scan(s, p, at, stop);
-            at = stop;
-        }
-    }
-    job.merge_bounds(boxed.reduce(s));
-    if full < n {
-        let k = count.at(full);
-        let mut rest = job.suffix(full);
-        rest.slots = k;
-        tail(&mut rest);
-        let b = rest.bounds;
-        job.merge_bounds(b);
-    }
+    scanned(
+        s,
+        &mut boxed,
+        &mut Planes::new(job),
+        0,
+        full,
+        #[inline(always)]
+        |p, at, stop| dq_blocks::<S, J, W, N, T>(s, palette, p, at, stop, opt, count),
+    );
+    finish(s, job, &boxed, full, (full < n).then(|| count.at(full)), tail);
 }
 
 /// The slot count of the block at a vertex of a DQS job: the job's, or for compacted
