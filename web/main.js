@@ -89,9 +89,11 @@ function step() {
   app.renderer.draw(s, figure());
 }
 
+// Paused, nothing is redrawn: whatever changes the picture (a load, the backend, the
+// colours, a frame step) calls step() itself.
 function tick(now) {
-  if (!app.busy) {
-    if (app.playing) app.frame = app.clock.frame0 + ((now - app.clock.t0) / 1000) * FPS;
+  if (!app.busy && app.playing) {
+    app.frame = app.clock.frame0 + ((now - app.clock.t0) / 1000) * FPS;
     step();
   }
   requestAnimationFrame(tick);
@@ -297,7 +299,16 @@ async function main() {
     const character = { vertices: figure().vertices, checksums: checksums(app.frame) };
     for (const s of Object.values(app.builds)) s.scene(VERTICES, SEED);
     const scene = { vertices: VERTICES, checksums: checksums(app.frame, 'scene') };
-    step();
+    // The screenshot's skinning figure: skin calls alone (software WebGL, drawing on the
+    // same cores, would slow them), after V8 has tiered the code up.
+    const s = skinner();
+    for (let t0 = performance.now(), i = 0; performance.now() - t0 < 400; i++) {
+      s.skin();
+      if (i % 8 === 0) await pause();
+    }
+    app.skinTimes = [];
+    for (let i = 0; i < 40; i++) app.skinTimes.push(time(() => s.skin()));
+    app.renderer.draw(s, figure());
     await nextFrame();
     await nextFrame();
     stats();
