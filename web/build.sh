@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the page's two wasm modules into web/pkg/: skinning_web_simd128.wasm (with
 # `-C target-feature=+simd128`: the Simd128 backend) and skinning_web_scalar.wasm
-# (without it: the Scalar backend), both `--release` for wasm32-unknown-unknown.
+# (without it: the Scalar backend), both for wasm32-unknown-unknown with the `wasm`
+# profile (release, the skinning crate at opt-level 2: web/Cargo.toml says why).
 #
 # Usage:        web/build.sh            (then: python3 -m http.server -d web 8000)
 # Environment:  WEB_TARGET_DIR  cargo's target dir (default: target/web in the repo)
@@ -18,9 +19,9 @@ for build in simd128 scalar; do
     # Both builds share one target dir: cargo keys each artifact by its RUSTFLAGS, so
     # switching back and forth rebuilds nothing, and the host-side proc macros are
     # built once.
-    RUSTFLAGS="$flags" cargo build --release --locked --lib --target wasm32-unknown-unknown \
+    RUSTFLAGS="$flags" cargo build --profile wasm --locked --lib --target wasm32-unknown-unknown \
         --target-dir "$target_dir/wasm"
-    cp "$target_dir/wasm/wasm32-unknown-unknown/release/skinning_web.wasm" \
+    cp "$target_dir/wasm/wasm32-unknown-unknown/wasm/skinning_web.wasm" \
         "pkg/skinning_web_$build.wasm"
     echo "web/pkg/skinning_web_$build.wasm: $(wc -c <"pkg/skinning_web_$build.wasm") bytes"
 done
