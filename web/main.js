@@ -250,6 +250,10 @@ async function onFile(file) {
 }
 
 async function main() {
+  if (location.protocol === 'file:') {
+    throw new Error('wasm needs http: run web/build.sh, then python3 -m http.server -d web 8000 ' +
+      'and open http://localhost:8000/');
+  }
   const { simd128, skinners, sizes } = await loadBuilds();
   app.builds = skinners;
   app.active = simd128 ? 'simd128' : 'scalar';

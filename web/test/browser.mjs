@@ -2,7 +2,7 @@
 // and seed, and this script checks what it reports against the native build.
 //
 //   node web/test/browser.mjs --native PATH [--models DIR] [--out DIR] [--frame F]
-//                             [--seed S] [--chromium PATH] [--docs PNG]
+//                             [--seed S] [--chromium PATH] [--docs PNG] [--origin URL]
 //   node web/test/browser.mjs --bench [--rounds R] [--out DIR]      (figures, no checks)
 //   BROWSER_FLAGS='...' adds Chromium flags (experiments: '--js-flags=--no-liftoff')
 //
@@ -71,8 +71,10 @@ const server = http.createServer((req, res) => {
   res.writeHead(200, { 'content-type': TYPES[path.extname(target)] ?? 'application/octet-stream' });
   res.end(readFileSync(target));
 });
-await new Promise((r) => server.listen(0, '127.0.0.1', r));
-const ORIGIN = `http://127.0.0.1:${server.address().port}/`;
+// --origin URL: test a page someone else serves (python3 -m http.server -d web 8000).
+const ORIGIN = opt('--origin') ?? await new Promise((r) => {
+  server.listen(0, '127.0.0.1', () => r(`http://127.0.0.1:${server.address().port}/`));
+});
 
 // ---------------------------------------------------------------- DevTools protocol
 class Browser {
@@ -324,6 +326,6 @@ try {
   exitCode = 1;
 } finally {
   await browser.close();
-  server.close();
+  if (server.listening) server.close();
 }
 process.exit(exitCode);
