@@ -125,9 +125,11 @@ function stats() {
   $('s-backend').textContent = `${s.module.backend} (${s.module.lanes} lane${s.module.lanes > 1 ? 's' : ''}; ` +
     `module ${s.build}, compiled in: ${s.module.compiled.join(', ')})`;
   const ms = app.skinTimes.reduce((a, b) => a + b, 0) / Math.max(app.skinTimes.length, 1);
+  // performance.now() is coarse (0.1 ms outside cross-origin isolation): a mean over
+  // recent frames, and nothing for meshes that skin faster than a tick.
   $('s-skin').textContent = ms > 0
     ? `${fmt(f.vertices / ms / 1000)} M vertices/s (${fmt(ms, 3)} ms a frame, positions + normals, skin_compact)`
-    : '…';
+    : 'below the timer\'s resolution (try the benchmark)';
   // The palette alone is microseconds: time enough repetitions for 2 ms.
   let dt = time(() => s.palette(app.paletteReps));
   while (dt < 2 && app.paletteReps < 1 << 20) {

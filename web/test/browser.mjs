@@ -3,6 +3,7 @@
 //
 //   node web/test/browser.mjs --native PATH [--models DIR] [--out DIR] [--frame F]
 //                             [--seed S] [--chromium PATH] [--docs PNG] [--origin URL]
+//                             [--model FILE]   (a model in --models; default CesiumMan.glb)
 //   node web/test/browser.mjs --bench [--rounds R] [--out DIR]      (figures, no checks)
 //   BROWSER_FLAGS='...' adds Chromium flags (experiments: '--js-flags=--no-liftoff')
 //
@@ -50,6 +51,7 @@ const NATIVE = opt('--native');
 const MODELS = opt('--models', process.env.SKINNING_MODELS);
 const CHROMIUM = opt('--chromium', '/usr/bin/chromium');
 const DOCS = opt('--docs');
+const MODEL = opt('--model', 'CesiumMan.glb'); // a file in --models
 // Extra Chromium flags for experiments, e.g. BROWSER_FLAGS='--js-flags=--no-liftoff'.
 const EXTRA_FLAGS = (process.env.BROWSER_FLAGS ?? '').split(' ').filter(Boolean);
 if (!BENCH && !NATIVE) {
@@ -278,7 +280,7 @@ try {
     console.log(`  palette (µs): simd128 ${b.palette_us.simd128}, scalar ${b.palette_us.scalar}`);
     console.log(`written: ${path.join(OUT, 'bench.json')}`);
   } else {
-    const model = MODELS && path.join(MODELS, 'CesiumMan.glb');
+    const model = MODELS && path.join(MODELS, MODEL);
     const withModel = model && existsSync(model);
     const nativeArgs = ['--frame', String(FRAME), '--seed', SEED, ...(withModel ? ['--gltf', model] : [])];
     const native = JSON.parse(execFileSync(NATIVE, nativeArgs, { encoding: 'utf8' }));
@@ -308,12 +310,12 @@ try {
       await page('DOM.setFileInputFiles', { nodeId, files: [path.resolve(model)] });
       const g = await results(page, (x) => x.loads >= 1, 'the glTF file');
       await screenshot(page, path.join(OUT, 'web-gltf.png'));
-      if (g.gltf.error) check(false, `CesiumMan.glb loads: ${g.gltf.error}`);
-      else same(`CesiumMan.glb frame ${FRAME} (${g.gltf.vertices} vertices)`,
+      if (g.gltf.error) check(false, `${MODEL} loads: ${g.gltf.error}`);
+      else same(`${MODEL} frame ${FRAME} (${g.gltf.vertices} vertices)`,
         { ...g.gltf.checksums, ...prefix(native.gltf.checksums) });
       r.gltf = g.gltf;
     } else {
-      console.log(`  skipped: CesiumMan.glb (no models${MODELS ? ` in ${MODELS}` : ': set SKINNING_MODELS'}; third-party data, never committed)`);
+      console.log(`  skipped: ${MODEL} (not in ${MODELS ?? '$SKINNING_MODELS (unset)'}; third-party data, never committed)`);
     }
     writeFileSync(path.join(OUT, 'results.json'), JSON.stringify(r, null, 1));
     console.log(`written: ${['results.json', 'native.json', 'web.png', withModel ? 'web-gltf.png' : null].filter(Boolean).map((f) => path.join(OUT, f)).join(', ')}`);
@@ -322,7 +324,9 @@ try {
   }
 } catch (e) {
   console.error(`error: ${e.message}`);
-  if (browser.stderr.trim()) console.error(`chromium stderr (last lines):\n${browser.stderr.trim().split('\n').slice(-15).join('\n')}`);
+  // Chromium's stderr without its complaints about the D-Bus a container does not have.
+  const log = browser.stderr.split('\n').filter((l) => l.trim() && !/dbus|D-Bus/.test(l));
+  if (log.length) console.error(`chromium stderr (last lines):\n${log.slice(-15).join('\n')}`);
   exitCode = 1;
 } finally {
   await browser.close();
