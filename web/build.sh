@@ -7,6 +7,7 @@
 # Usage:        web/build.sh            (then: python3 -m http.server -d web 8000)
 # Environment:  WEB_TARGET_DIR  cargo's target dir (default: target/web in the repo)
 #               RUSTFLAGS       ignored: each build sets its own
+#               WEB_RUSTFLAGS   added to both builds' flags (.ci/web: -D warnings)
 # Idempotent: a second run only re-links what changed.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
@@ -14,8 +15,8 @@ target_dir=${WEB_TARGET_DIR:-$PWD/../target/web}
 rustup target add wasm32-unknown-unknown >/dev/null 2>&1 || rustup target add wasm32-unknown-unknown
 mkdir -p pkg
 for build in simd128 scalar; do
-    flags=
-    [ "$build" = simd128 ] && flags="-C target-feature=+simd128"
+    flags=${WEB_RUSTFLAGS:-}
+    [ "$build" = simd128 ] && flags="$flags -C target-feature=+simd128"
     # Both builds share one target dir: cargo keys each artifact by its RUSTFLAGS, so
     # switching back and forth rebuilds nothing, and the host-side proc macros are
     # built once.
