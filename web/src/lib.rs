@@ -25,8 +25,11 @@
 //! - [`checksum`]: the number the page, the native binary and the demo agree on.
 //!
 //! Frame `f` is `f / 60` seconds, the demo's clock: the character's frame `f` is the
-//! last frame of `cargo run --example demo -- --frames f+1`, and the demo prints the same
-//! checksum for it.
+//! last frame of `cargo run --example demo -- --frames f+1`. The demo prints the same
+//! checksum for it where its float math is Rust's `libm` (wasm32, and the `native`
+//! example, which routes the C math functions there); built against glibc it makes
+//! slightly different skin weights (`f32::exp` rounds differently) and so another
+//! checksum (`web/INTEGRATION.md`, notes).
 #![deny(unsafe_code)]
 
 #[path = "../../examples/demo/character.rs"]
@@ -52,8 +55,8 @@ pub const FPS: f32 = 60.0;
 /// The frame checksum: 64-bit FNV-1a over the little-endian bytes of every `f32` of the
 /// skinned positions and then the normals, plane by plane (all `x`, all `y`, all `z`),
 /// each plane in vertex order. The same definition as the demo's `fnv1a(positions,
-/// normals)`, so equal frames print equal numbers in the demo, the native binary and
-/// both wasm modules.
+/// normals)`: equal frames give equal numbers in the demo, the native example and both
+/// wasm modules.
 pub fn checksum(positions: Vec3Planes<'_>, normals: Vec3Planes<'_>) -> u64 {
     let mut hash = 0xcbf2_9ce4_8422_2325u64;
     for plane in positions.planes().into_iter().chain(normals.planes()) {
