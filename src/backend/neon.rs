@@ -73,9 +73,8 @@ fn dq_half<J: JointIndex>(
     i: usize,
     half: usize,
 ) -> float32x4_t {
-    // SAFETY: `Gather` guarantees the offset addresses a whole 32-byte palette entry, so
-    // the 4-float load at +0 or +16 bytes is in bounds (`ld1` needs only `f32`
-    // alignment); `_proof` proves NEON.
+    // SAFETY: `Gather` puts the whole 32-byte entry inside the palette, so the 4-float
+    // `ld1` (+0 or +16 bytes, `f32` alignment) is in bounds; `_proof` proves NEON.
     unsafe {
         let p = g.palette().as_ptr().cast::<u8>().add(g.offset(0, i)).cast::<f32>();
         vld1q_f32(p.add(half))

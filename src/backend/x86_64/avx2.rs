@@ -55,9 +55,8 @@ fn dq_halves<J: JointIndex>(
     i: usize,
     half: usize,
 ) -> __m256 {
-    // SAFETY: `Gather` guarantees each offset addresses a whole 32-byte entry inside the
-    // palette, 16-byte aligned (the type's alignment), so the 128-bit loads at +0 and
-    // +16 bytes are in bounds and aligned; `_proof` proves AVX2.
+    // SAFETY: `Gather` puts each 32-byte, 16-aligned entry inside the palette, so both
+    // aligned 128-bit loads (+0, +16 bytes) are in bounds; `_proof` proves AVX2.
     unsafe {
         let lo = _mm_load_ps(super::entry_ptr(g, 0, i).add(half));
         let hi = _mm_load_ps(super::entry_ptr(g, 0, i + 4).add(half));

@@ -45,9 +45,8 @@ fn dq_blocks<J: JointIndex>(
 ) -> __m512 {
     let base = g.palette().as_ptr().cast::<u8>();
     let [a, b, c, d] = [j, j + 4, j + 8, j + 12].map(|i| g.offset(0, i));
-    // SAFETY: `Gather` guarantees each offset addresses a whole 32-byte entry inside the
-    // palette, 16-byte aligned (the type's alignment), so every 128-bit load at +0 or +16
-    // bytes is in bounds and aligned; `_proof` proves AVX-512F.
+    // SAFETY: `Gather` puts each 32-byte, 16-aligned entry inside the palette, so every
+    // aligned 128-bit load (+0, +16 bytes) is in bounds; `_proof` proves AVX-512F.
     unsafe {
         let load = |o: usize| _mm_load_ps(base.add(o).cast::<f32>().add(half));
         let v = _mm512_castps128_ps512(load(a));

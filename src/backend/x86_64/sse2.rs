@@ -29,9 +29,8 @@ pub(super) fn transpose4(a: __m128, b: __m128, c: __m128, d: __m128) -> [__m128;
 /// Entry `i`'s real part (`half` 0) or dual part (`half` 4).
 #[inline(always)]
 fn dq_half<J: JointIndex>(g: &Gather<'_, Sse2, J, 1, DualQuat>, i: usize, half: usize) -> __m128 {
-    // SAFETY: `Gather` guarantees the offset addresses a whole 32-byte entry inside the
-    // palette, 16-byte aligned (the type's alignment): the 128-bit load at +0 or +16
-    // bytes is in bounds and aligned. SSE2 is part of the x86_64 baseline.
+    // SAFETY: `Gather` puts the 32-byte, 16-aligned entry inside the palette, so the
+    // aligned 128-bit load (+0 or +16 bytes) is in bounds; SSE2 is x86_64's baseline.
     unsafe { _mm_load_ps(super::entry_ptr(g, 0, i).add(half)) }
 }
 
