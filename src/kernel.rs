@@ -210,18 +210,18 @@ pub(crate) fn run_compact<S: Simd, J: JointIndex, W: Weight, const N: bool, cons
     let full = n - n % S::LANES;
     let (palette, opt, slots) = (job.palette.matrices(), Opt::of(job), job.slots);
     let counts = job.counts.take();
-    let count = |at: usize| counts.map_or(slots, |c| group_count(c, at, n, slots));
+    let count = Count { counts, n, slots };
     let mut boxed = Boxed::new(s, opt);
     {
         let p = &mut Planes::new(job);
-        let (mut at, mut c) = (0, count(0));
+        let (mut at, mut c) = (0, count.at(0));
         while at < full {
             // A plain job is one run; a compacted one a run per stretch of consecutive
             // groups with one count (one set-up of the block loop per stretch).
             let mut end = at;
             let next = loop {
                 end = if counts.is_some() { (end + GROUP).min(full) } else { full };
-                let next = if end < full { count(end) } else { c };
+                let next = if end < full { count.at(end) } else { c };
                 if end == full || next != c {
                     break next;
                 }
@@ -243,7 +243,7 @@ pub(crate) fn run_compact<S: Simd, J: JointIndex, W: Weight, const N: bool, cons
             (at, c) = (end, next);
         }
     }
-    finish(s, job, &boxed, full, (full < n).then(|| count(full - full % GROUP)), tail);
+    finish(s, job, &boxed, full, (full < n).then(|| count.at(full)), tail);
 }
 
 /// A DQS job, plain or compacted, in one pass: the slot count is a run-time value per
@@ -276,8 +276,8 @@ pub(crate) fn run_dq<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: 
     finish(s, job, &boxed, full, (full < n).then(|| count.at(full)), tail);
 }
 
-/// The slot count of the block at a vertex of a DQS job: the job's, or for compacted
-/// influences the largest count of the vertex's group.
+/// The slot count to blend at a vertex: the job's, or for compacted influences the
+/// largest count of the vertex's [`GROUP`] (clamped to the job's slots).
 #[derive(Clone, Copy)]
 struct Count<'c> {
     counts: Option<&'c [u8]>,

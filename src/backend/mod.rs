@@ -67,7 +67,7 @@ pub(crate) trait Entry: Copy {
 /// which reads the counts itself, group by group alike.
 pub(crate) fn select<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W>) {
     if let PaletteRef::DualQuats(_) = job.palette {
-        return select_dq(e, job);
+        return select_plain(e, job);
     }
     // Up to `COMPACT_SLOTS`, `select_plain` reaches `run_compact`, which reads the counts.
     let counts = match job.counts {
@@ -98,22 +98,14 @@ pub(crate) fn select<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_,
     }
 }
 
-/// Picks the DQS instance for a job's streams.
-fn select_dq<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W>) {
-    match (job.nrm.is_some(), job.tan.is_some()) {
-        (false, false) => e.call_dq::<J, W, false, false>(job),
-        (false, true) => tangents_as_normals(job, |job| select_dq(e, job)),
-        (true, false) => e.call_dq::<J, W, true, false>(job),
-        (true, true) => e.call_dq::<J, W, true, true>(job),
-    }
-}
-
-/// Picks the monomorphised instance for a plain job's slot count and streams.
+/// Picks the monomorphised instance for a plain job's slot count and streams, or for a
+/// DQS job (any slot count, compacted or not) its one instance for the streams.
 fn select_plain<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W>) {
     if job.nrm.is_none() && job.tan.is_some() {
         return tangents_as_normals(job, |job| select_plain(e, job));
     }
-    // `streams!(call, K)` or `streams!(call_compact)`: the instance for the job's streams
+    // `streams!(call, K)`, `streams!(call_compact)` or `streams!(call_dq)`: the instance
+    // for the job's streams
     // (positions; with normals; with normals and tangents).
     macro_rules! streams {
         ($f:ident $(, $k:literal)?) => {
@@ -124,6 +116,9 @@ fn select_plain<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W
                 (true, true) => e.$f::<J, W, $($k,)? true, true>(job),
             }
         };
+    }
+    if let PaletteRef::DualQuats(_) = job.palette {
+        return streams!(call_dq);
     }
     match job.slots {
         // One slot keeps an instance of its own: inside the compacted instance, beside
