@@ -15,18 +15,39 @@
 # embedded LLVM bitcode, which no C linker uses, is removed. Then the library cannot
 # clash with the engine, libgcc, or another Rust static library in the same program.
 #
-# Usage: bash capi/build.sh   (prints the exported symbols; fails if they are not
-# exactly the header's functions)
+# Usage: bash capi/build.sh [--profile NAME] [--no-build]
+#   --profile NAME  the cargo profile (default release)
+#   --no-build      use what an earlier cargo command built for that profile (.ci/capi
+#                   does, after `cargo test --workspace --no-run` built the test profile)
+# It prints the exported symbols and fails if they are not exactly the header's
+# functions.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+profile=release
+build=1
+while [ $# -gt 0 ]; do
+    case "$1" in
+    --profile) profile="$2"; shift 2 ;;
+    --no-build) build=0; shift ;;
+    *) echo "usage: $0 [--profile NAME] [--no-build]" >&2; exit 2 ;;
+    esac
+done
+case "$profile" in
+release) dir=release ;;
+dev | test) dir=debug ;;
+*) dir="$profile" ;;
+esac
 
 target="${CARGO_TARGET_DIR:-target}"
 out="$target/capi"
 mkdir -p "$out"
 
-cargo build --release -p skinning-capi --lib
+if [ "$build" = 1 ]; then
+    cargo build --profile "$profile" -p skinning-capi --lib
+fi
 
-raw="$target/release/libskinning_capi.a"
+raw="$target/$dir/libskinning_capi.a"
 # The API: every function the header declares.
 grep -oE '\bskinning_[a-z0-9_]+\(' capi/include/skinning.h | tr -d '(' | sort -u >"$out/symbols.txt"
 
@@ -38,7 +59,7 @@ objcopy --remove-section=.llvmbc --remove-section=.llvmcmd \
 rm -f "$out/libskinning.a"
 ar rcs "$out/libskinning.a" "$out/skinning.o"
 rm -f "$out/skinning.o"
-cp "$target/release/libskinning_capi.so" "$out/libskinning.so"
+cp "$target/$dir/libskinning_capi.so" "$out/libskinning.so"
 # What rustc reports for a static link of std on linux-gnu (--print native-static-libs).
 echo "-lgcc_s -lutil -lrt -lpthread -lm -ldl -lc" >"$out/link-flags.txt"
 
