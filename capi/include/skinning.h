@@ -1,7 +1,8 @@
 /*
  * skinning.h: the C ABI of the `skinning` crate (linear blend and dual quaternion
  * skinning on the CPU, bit-identical across scalar, SSE2, AVX2, AVX-512, NEON and wasm
- * simd128). C99 and C++ compatible. Link libskinning.a (see capi/INTEGRATION.md).
+ * simd128). C99 and C++ compatible. Build libskinning.a with capi/build.sh and link it
+ * as the README's "C and C++" section says.
  *
  * Conventions:
  *  - Every function returns a skinning_status (SKINNING_OK is 0) or a plain value, never
@@ -442,18 +443,20 @@ typedef struct skinning_influences {
 } skinning_influences;
 
 /**
- * The type of every joint plane.
+ * The type of every joint plane: `SKINNING_JOINT_U8` or `SKINNING_JOINT_U16`.
  */
 typedef int32_t skinning_joint_type;
 
 /**
- * The type of every weight plane (glTF's three `WEIGHTS_n` component types).
+ * The type of every weight plane, one of glTF's three `WEIGHTS_n` component types:
+ * `SKINNING_WEIGHT_F32`, `SKINNING_WEIGHT_UNORM8` or `SKINNING_WEIGHT_UNORM16`.
  */
 typedef int32_t skinning_weight_type;
 
 /**
- * How `skinning_influences_init` checks each vertex's weight sum (weights are always
- * checked to be finite and non-negative).
+ * How `skinning_influences_init` checks each vertex's weight sum, one of the
+ * `SKINNING_WEIGHT_SUMS_*` constants (weights are always checked to be finite and
+ * non-negative).
  */
 typedef int32_t skinning_weight_sums;
 
@@ -504,7 +507,8 @@ typedef struct skinning_influences_desc {
 } skinning_influences_desc;
 
 /**
- * Which stream an error is about (`skinning_error_info::stream`).
+ * Which stream an error is about (`skinning_error_info::stream`): one of the
+ * `SKINNING_STREAM_*` constants.
  */
 typedef int32_t skinning_stream;
 
@@ -559,7 +563,8 @@ typedef struct skinning_error_info {
 } skinning_error_info;
 
 /**
- * How the floats of one matrix are laid out in memory.
+ * How the floats of one matrix are laid out in memory: `SKINNING_LAYOUT_ROWS_3X4` or
+ * `SKINNING_LAYOUT_COLUMNS_4X4`.
  */
 typedef int32_t skinning_matrix_layout;
 
@@ -784,13 +789,13 @@ typedef struct skinning_output {
 } skinning_output;
 
 /**
- * A skinning backend: one instruction set the kernel is compiled for. All backends
- * give bit-identical results.
+ * A skinning backend, one of the `SKINNING_BACKEND_*` constants: an instruction set
+ * the kernel is compiled for. All backends give bit-identical results.
  */
 typedef int32_t skinning_backend;
 
 /**
- * Flags of a skinning call, or-ed together.
+ * Flags of a skinning call: `SKINNING_FLAG_*` constants or-ed together (0 for none).
  */
 typedef uint32_t skinning_flags;
 

@@ -10,14 +10,15 @@ use skinning::{
 use crate::raw::{enum_value, slice};
 use crate::status::{Failure, Fault, entry, skinning_error_info, skinning_status};
 
-/// The type of every joint plane.
+/// The type of every joint plane: `SKINNING_JOINT_U8` or `SKINNING_JOINT_U16`.
 pub type skinning_joint_type = i32;
 /// `uint8_t` joint indices (up to 256 joints).
 pub const SKINNING_JOINT_U8: i32 = 1;
 /// `uint16_t` joint indices (up to 65536 joints).
 pub const SKINNING_JOINT_U16: i32 = 2;
 
-/// The type of every weight plane (glTF's three `WEIGHTS_n` component types).
+/// The type of every weight plane, one of glTF's three `WEIGHTS_n` component types:
+/// `SKINNING_WEIGHT_F32`, `SKINNING_WEIGHT_UNORM8` or `SKINNING_WEIGHT_UNORM16`.
 pub type skinning_weight_type = i32;
 /// `float` weights.
 pub const SKINNING_WEIGHT_F32: i32 = 1;
@@ -26,8 +27,9 @@ pub const SKINNING_WEIGHT_UNORM8: i32 = 2;
 /// `uint16_t` weights normalised to `q / 65535`.
 pub const SKINNING_WEIGHT_UNORM16: i32 = 3;
 
-/// How `skinning_influences_init` checks each vertex's weight sum (weights are always
-/// checked to be finite and non-negative).
+/// How `skinning_influences_init` checks each vertex's weight sum, one of the
+/// `SKINNING_WEIGHT_SUMS_*` constants (weights are always checked to be finite and
+/// non-negative).
 pub type skinning_weight_sums = i32;
 /// `|Σw − 1| ≤ SKINNING_SUM_TOLERANCE`, and no vertex with all weights zero (the
 /// crate's default; 0, so a zeroed descriptor gets it).
@@ -298,4 +300,65 @@ pub unsafe extern "C" fn skinning_influences_palette_len(
     // SAFETY: as in `skinning_influences_vertex_count`.
     let view = unsafe { influences.as_ref().and_then(|i| i.view()) };
     view.and_then(|v| v.max_joint()).map_or(0, |j| j as usize + 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::status::*;
+
+    fn desc(joints: &[u16], weights: &[f32]) -> skinning_influences_desc {
+        let mut d = skinning_influences_desc {
+            joint_type: SKINNING_JOINT_U16,
+            weight_type: SKINNING_WEIGHT_F32,
+            slots: 1,
+            vertex_count: joints.len(),
+            joint_count: 4,
+            weight_sums: SKINNING_WEIGHT_SUMS_DEFAULT,
+            tolerance: 0.0,
+            joints: [core::ptr::null(); SKINNING_MAX_INFLUENCES],
+            weights: [core::ptr::null(); SKINNING_MAX_INFLUENCES],
+        };
+        d.joints[0] = joints.as_ptr().cast();
+        d.weights[0] = weights.as_ptr().cast();
+        d
+    }
+
+    #[test]
+    fn the_validated_view_fits_and_survives_a_copy() {
+        // What the header reserves, and what the view takes (its size is this
+        // crate's business; the assertion at compile time keeps it inside).
+        assert_eq!(size_of::<skinning_influences>(), 320);
+        assert!(size_of::<Stored>() + 8 <= 320, "{}", size_of::<Stored>());
+        let (j, w) = ([0u16, 3, 2], [1.0f32; 3]);
+        let mut infl = skinning_influences { opaque: [0xAB; 40] };
+        // SAFETY: the descriptor points to live planes of 3 elements.
+        let st =
+            unsafe { skinning_influences_init(&mut infl, &desc(&j, &w), core::ptr::null_mut()) };
+        assert_eq!(st, SKINNING_OK);
+        let copy = infl;
+        // SAFETY: the planes are alive.
+        unsafe {
+            assert_eq!(skinning_influences_vertex_count(&copy), 3);
+            assert_eq!(skinning_influences_slots(&copy), 1);
+            assert_eq!(skinning_influences_palette_len(&copy), 4);
+            assert_eq!(skinning_influences_vertex_count(core::ptr::null()), 0);
+            let garbage = skinning_influences { opaque: [0xAB; 40] };
+            assert_eq!(skinning_influences_palette_len(&garbage), 0);
+        }
+    }
+
+    #[test]
+    fn a_failed_init_writes_nothing() {
+        let (j, w) = ([0u16, 9], [1.0f32; 2]);
+        let mut infl = skinning_influences { opaque: [7; 40] };
+        let mut info = core::mem::MaybeUninit::<skinning_error_info>::uninit();
+        // SAFETY: as above.
+        let st = unsafe { skinning_influences_init(&mut infl, &desc(&j, &w), info.as_mut_ptr()) };
+        assert_eq!(st, SKINNING_ERROR_JOINT_OUT_OF_RANGE);
+        assert_eq!(infl.opaque, [7; 40]);
+        // SAFETY: written on failure.
+        let info = unsafe { info.assume_init() };
+        assert_eq!((info.vertex, info.slot, info.joint, info.expected), (1, 0, 9, 4));
+    }
 }

@@ -15,8 +15,11 @@
 //!   forbids a `&mut` slice aliasing any other, and in-place skinning is not supported.
 //! - **No panic crosses the boundary.** The safe Rust API does not panic and this layer
 //!   uses only checked arithmetic and checked slicing; with `std` (the default) every
-//!   entry point also runs inside `catch_unwind` and reports `SKINNING_ERROR_PANIC`.
-//!   Without `std` a panic calls C's `abort()`.
+//!   function that returns a status also runs inside `catch_unwind` and reports
+//!   `SKINNING_ERROR_PANIC`. The few that return a value (`skinning_error_message`, the
+//!   backend queries, the influences' counts, the box helpers) cannot fail and do
+//!   nothing that can panic; were one to, Rust aborts rather than unwind out of an
+//!   `extern "C"` function. Without `std` a panic calls C's `abort()`.
 //! - **No allocation, anywhere.** Every buffer is the caller's, including the
 //!   influences' validated state (below) and the palette computation's working storage
 //!   (the world transforms the caller receives anyway).

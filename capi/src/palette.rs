@@ -9,7 +9,8 @@ use crate::raw::{Outputs, enum_value, slice, slice_mut};
 use crate::skin::{skinning_dual_quat, skinning_joint_matrix};
 use crate::status::{Failure, Fault, entry, skinning_error_info, skinning_status};
 
-/// How the floats of one matrix are laid out in memory.
+/// How the floats of one matrix are laid out in memory: `SKINNING_LAYOUT_ROWS_3X4` or
+/// `SKINNING_LAYOUT_COLUMNS_4X4`.
 pub type skinning_matrix_layout = i32;
 /// 12 floats, three rows `[m0, m1, m2, t]`: the layout of `skinning_joint_matrix`.
 pub const SKINNING_LAYOUT_ROWS_3X4: i32 = 1;

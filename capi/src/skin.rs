@@ -13,8 +13,8 @@ use crate::influences::skinning_influences;
 use crate::raw::{Outputs, slice, slice_mut};
 use crate::status::*;
 
-/// A skinning backend: one instruction set the kernel is compiled for. All backends
-/// give bit-identical results.
+/// A skinning backend, one of the `SKINNING_BACKEND_*` constants: an instruction set
+/// the kernel is compiled for. All backends give bit-identical results.
 pub type skinning_backend = i32;
 /// The fastest backend available (`skinning_backend_detect`).
 pub const SKINNING_BACKEND_AUTO: i32 = 0;
@@ -33,7 +33,7 @@ pub const SKINNING_BACKEND_SIMD128: i32 = 6;
 /// `core::simd` (a nightly build of the crate only), 8 lanes.
 pub const SKINNING_BACKEND_PORTABLE: i32 = 7;
 
-/// Flags of a skinning call, or-ed together.
+/// Flags of a skinning call: `SKINNING_FLAG_*` constants or-ed together (0 for none).
 pub type skinning_flags = u32;
 /// Rescale skinned normals and tangent xyz to unit length.
 pub const SKINNING_FLAG_RENORMALIZE: u32 = 1;

@@ -104,7 +104,8 @@ pub const SKINNING_ERROR_ATTRIBUTES_OVERLAP: i32 = 40;
 /// newer than the header); `message` says what it is.
 pub const SKINNING_ERROR_OTHER: i32 = 63;
 
-/// Which stream an error is about (`skinning_error_info::stream`).
+/// Which stream an error is about (`skinning_error_info::stream`): one of the
+/// `SKINNING_STREAM_*` constants.
 pub type skinning_stream = i32;
 
 /// The error names no stream.
