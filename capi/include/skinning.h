@@ -989,7 +989,8 @@ skinning_status skinning_skin_dqs(const struct skinning_dual_quat *palette,
  * `output.bounds` gets the box of the range. The result is bit-identical to the same
  * vertices of a whole call, on every backend; cut on multiples of 16 so that every
  * piece but the last runs whole SIMD blocks. Calls on disjoint ranges of the same
- * buffers may run on different threads at once.
+ * buffers may run on different threads at once (each with its own `bounds`, merged
+ * afterwards with `skinning_aabb_merge`).
  *
  * Errors: as `skinning_skin_lbs`, except that a stream too short for the range is
  * `SKINNING_ERROR_RANGE_OUT_OF_BOUNDS` (`stream` names it; `SKINNING_STREAM_INFLUENCES`

@@ -5,7 +5,7 @@ use skinning::glam::{Affine3A, Mat4};
 use skinning::skeleton::{MAX_JOINTS, Skeleton};
 use skinning::{DualQuat, Error, JointMatrix, Stream};
 
-use crate::raw::{Outputs, enum_value, slice, slice_mut};
+use crate::raw::{Outputs, check, enum_value, slice, slice_mut};
 use crate::skin::{skinning_dual_quat, skinning_joint_matrix};
 use crate::status::{Failure, Fault, entry, skinning_error_info, skinning_status};
 
@@ -175,10 +175,8 @@ pub unsafe extern "C" fn skinning_palette_compute(
             .count
             .checked_mul(world_layout.floats())
             .ok_or(Fault::Overflow { argument: c"world.data", count: world.count })?;
-        // SAFETY: only checked here.
-        unsafe { slice(world.data as *const f32, world_floats, c"world.data") }?;
-        // SAFETY: only checked here.
-        unsafe { slice(palette as *const skinning_joint_matrix, palette_len, c"palette") }?;
+        check(world.data as *const f32, world_floats, c"world.data")?;
+        check(palette as *const skinning_joint_matrix, palette_len, c"palette")?;
         let mut outputs = Outputs::new();
         outputs.add(world.data, world_floats, c"world.data")?;
         outputs.add(palette, palette_len, c"palette")?;
@@ -272,8 +270,7 @@ pub unsafe extern "C" fn skinning_palette_from_matrices(
     entry(info, || {
         // SAFETY: as the contract says.
         let (layout, m) = unsafe { floats(&src, c"src.data", c"src.layout") }?;
-        // SAFETY: only checked here.
-        unsafe { slice(out as *const skinning_joint_matrix, out_len, c"out") }?;
+        check(out as *const skinning_joint_matrix, out_len, c"out")?;
         let mut outputs = Outputs::new();
         outputs.add(out, out_len, c"out")?;
         outputs.check(m.as_ptr(), m.len(), c"src.data")?;
@@ -312,8 +309,7 @@ pub unsafe extern "C" fn skinning_dual_quats_from_matrices(
     entry(info, || {
         // SAFETY: as the contract says.
         let m = unsafe { slice(matrices, count, c"matrices") }?;
-        // SAFETY: only checked here.
-        unsafe { slice(out as *const skinning_dual_quat, out_len, c"out") }?;
+        check(out as *const skinning_dual_quat, out_len, c"out")?;
         let mut outputs = Outputs::new();
         outputs.add(out, out_len, c"out")?;
         outputs.check(matrices, count, c"matrices")?;

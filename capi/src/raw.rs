@@ -7,9 +7,14 @@ use core::ffi::CStr;
 use crate::status::Fault;
 
 /// Checks what `core::slice::from_raw_parts` needs and the C side can get wrong: a
-/// non-NULL pointer unless `len` is 0, aligned for `T`, and `len × size_of::<T>()`
-/// bytes that fit in `isize` and do not wrap around the address space.
-fn check<T>(ptr: *const T, len: usize, argument: &'static CStr) -> Result<(), Fault> {
+/// non-NULL pointer unless `len` is 0 (then anything goes), aligned for `T`, and
+/// `len × size_of::<T>()` bytes that fit in `isize` and do not wrap around the address
+/// space. Makes no reference: outputs are checked before the overlap check, and a
+/// sub-range call must not even read-borrow the parts of a buffer other threads write.
+pub(crate) fn check<T>(ptr: *const T, len: usize, argument: &'static CStr) -> Result<(), Fault> {
+    if len == 0 {
+        return Ok(());
+    }
     if ptr.is_null() {
         return Err(Fault::Null { argument });
     }

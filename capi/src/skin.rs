@@ -10,7 +10,7 @@ use skinning::{
 };
 
 use crate::influences::skinning_influences;
-use crate::raw::{Outputs, slice, slice_mut};
+use crate::raw::{Outputs, check, slice, slice_mut};
 use crate::status::*;
 
 /// A skinning backend, one of the `SKINNING_BACKEND_*` constants: an instruction set
@@ -243,8 +243,7 @@ impl<T, const N: usize> Raw<T, N> {
     /// Checks each plane's pointer for `len` elements.
     fn check(&self) -> Result<(), Fault> {
         for (p, name) in self.planes.iter().zip(self.names.planes) {
-            // SAFETY: only checked here, no slice is made.
-            unsafe { slice(*p, self.len, name) }?;
+            check(*p, self.len, name)?;
         }
         Ok(())
     }
@@ -394,8 +393,7 @@ unsafe fn skin_c<P: CPalette>(
 
     // Every pointer of the call is checked before the first slice is made; then the
     // outputs are proven disjoint from each other and from everything the call reads.
-    // SAFETY: only checked here.
-    unsafe { slice(palette, palette_len, c"palette") }?;
+    check(palette, palette_len, c"palette")?;
     let (ip, inn, it) = raw_input(input);
     let (op, on, ot) = raw_output(output);
     ip.check()?;
@@ -405,8 +403,7 @@ unsafe fn skin_c<P: CPalette>(
     on.as_ref().map(Raw::check).transpose()?;
     ot.as_ref().map(Raw::check).transpose()?;
     if !output.bounds.is_null() {
-        // SAFETY: only checked here.
-        unsafe { slice(output.bounds as *const skinning_aabb, 1, c"output.bounds") }?;
+        check(output.bounds as *const skinning_aabb, 1, c"output.bounds")?;
     }
     let mut outputs = Outputs::new();
     op.add_to(&mut outputs)?;
@@ -585,7 +582,8 @@ pub unsafe extern "C" fn skinning_skin_dqs(
 /// `output.bounds` gets the box of the range. The result is bit-identical to the same
 /// vertices of a whole call, on every backend; cut on multiples of 16 so that every
 /// piece but the last runs whole SIMD blocks. Calls on disjoint ranges of the same
-/// buffers may run on different threads at once.
+/// buffers may run on different threads at once (each with its own `bounds`, merged
+/// afterwards with `skinning_aabb_merge`).
 ///
 /// Errors: as `skinning_skin_lbs`, except that a stream too short for the range is
 /// `SKINNING_ERROR_RANGE_OUT_OF_BOUNDS` (`stream` names it; `SKINNING_STREAM_INFLUENCES`
