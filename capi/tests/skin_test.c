@@ -13,6 +13,7 @@
 #include "skinning.h"
 
 #include <math.h>
+#include <pthread.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -317,6 +318,76 @@ static int skin_tests(const mesh *m, const skin_case *c, float *buf, size_t *cal
         }
     }
     return ok;
+}
+
+/* ---- threads: disjoint sub-ranges of the same buffers at once ------------------------ */
+
+typedef struct {
+    const skinning_influences *infl;
+    const skinning_input *in;
+    const skinning_output *out; /* shared: the same planes for every thread */
+    size_t first, count, joints;
+    skinning_flags flags;
+    skinning_aabb box;
+    skinning_status status;
+} piece;
+
+static void *skin_piece(void *arg) {
+    piece *p = (piece *)arg;
+    skinning_output mine = *p->out;
+    mine.bounds = &p->box; /* each piece its own box */
+    p->status = skinning_skin_lbs_range(palette, p->joints, p->infl, p->in, &mine, p->first,
+                                        p->count, SKINNING_BACKEND_AUTO, p->flags, NULL);
+    return NULL;
+}
+
+static void thread_tests(const mesh *m, const skin_case *c, float *buf) {
+    enum { PIECES = 4 };
+    skinning_influences infl;
+    skinning_influences_desc d;
+    skinning_input in = input_of(m, (int)c->head[3]);
+    skinning_output out = output_of(buf, m->n, (int)c->head[3], NULL);
+    pthread_t threads[PIECES];
+    piece pieces[PIECES];
+    skinning_aabb merged = skinning_aabb_empty();
+    size_t k, n = m->n, chunk = (n / PIECES + 15) / 16 * 16;
+    int started = 0;
+    memset(&d, 0, sizeof d);
+    d.joint_type = (skinning_joint_type)c->head[0];
+    d.weight_type = (skinning_weight_type)c->head[1];
+    d.slots = c->head[2];
+    d.vertex_count = n;
+    d.joint_count = c->head[5];
+    for (k = 0; k < d.slots; k++) {
+        d.joints[k] = c->joints[k];
+        d.weights[k] = c->weights[k];
+    }
+    CHECK(skinning_influences_init(&infl, &d, NULL) == SKINNING_OK, "init");
+    fill(buf, 10 * n);
+    for (k = 0; k < PIECES; k++) {
+        piece *p = &pieces[k];
+        p->infl = &infl;
+        p->in = &in;
+        p->out = &out;
+        p->first = k * chunk < n ? k * chunk : n;
+        p->count = (k + 1 == PIECES || (k + 1) * chunk > n ? n : (k + 1) * chunk) - p->first;
+        p->joints = c->head[5];
+        p->flags = c->head[4];
+        p->status = -1;
+        if (pthread_create(&threads[k], NULL, skin_piece, p) == 0) started++;
+    }
+    CHECK(started == PIECES, "pthread_create");
+    for (k = 0; k < (size_t)started; k++) pthread_join(threads[k], NULL);
+    for (k = 0; k < PIECES; k++) {
+        CHECK(pieces[k].status == SKINNING_OK, "piece %zu: %s", k,
+              skinning_error_message(pieces[k].status));
+        merged = skinning_aabb_merge(merged, pieces[k].box);
+    }
+    CHECK(compare_outputs(buf, n, c, 0), "threaded pieces differ from Rust");
+    CHECK(same_bits(&merged, c->box[0], 6), "threaded boxes merge to a different box");
+    printf("threads: %d disjoint ranges of one mesh (pieces of %zu vertices) skinned at once, "
+           "boxes merged: %s\n",
+           PIECES, chunk, failures ? "FAILED" : "bit-exact with Rust");
 }
 
 /* ---- errors ---------------------------------------------------------------------- */
@@ -779,6 +850,8 @@ int main(int argc, char **argv) {
            "%d backends incl. auto, whole and split: %zu calls, %zu/%zu cases bit-exact with "
            "Rust\n",
            nc, backend_count, calls, exact, nc);
+
+    thread_tests(&m, &cases[3 * 8 + 2], buf); /* u16 joints, f32 weights, K = 3, P+N+T */
 
     printf("errors (code, text, the call's message):\n");
     error_tests(&m, &s, &cases[1 * 8 + 3], buf); /* u8 joints, u8n weights, K = 4 */
