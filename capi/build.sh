@@ -45,9 +45,13 @@ mkdir -p "$out"
 
 if [ "$build" = 1 ]; then
     cargo build --profile "$profile" -p skinning-capi --lib
+    libs="$target/$dir"
+else
+    # A library built as a dependency of tests is not copied up from deps/.
+    libs="$target/$dir/deps"
 fi
 
-raw="$target/$dir/libskinning_capi.a"
+raw="$libs/libskinning_capi.a"
 # The API: every function the header declares.
 grep -oE '\bskinning_[a-z0-9_]+\(' capi/include/skinning.h | tr -d '(' | sort -u >"$out/symbols.txt"
 
@@ -59,7 +63,7 @@ objcopy --remove-section=.llvmbc --remove-section=.llvmcmd \
 rm -f "$out/libskinning.a"
 ar rcs "$out/libskinning.a" "$out/skinning.o"
 rm -f "$out/skinning.o"
-cp "$target/$dir/libskinning_capi.so" "$out/libskinning.so"
+cp "$libs/libskinning_capi.so" "$out/libskinning.so"
 # What rustc reports for a static link of std on linux-gnu (--print native-static-libs).
 echo "-lgcc_s -lutil -lrt -lpthread -lm -ldl -lc" >"$out/link-flags.txt"
 
