@@ -8,6 +8,7 @@
 //! cargo run --release -p skinning-capi --example overhead            # 201 rounds
 //! cargo run --release -p skinning-capi --example overhead -- --quick # a smoke run
 //! cargo run --release -p skinning-capi --example overhead -- --quick --fixed # 0 vertices only
+//! valgrind --tool=callgrind target/release/examples/overhead --count   # instructions
 //! ```
 //!
 //! Rounds interleave the two calls (the order alternates), each timing a batch of
@@ -48,6 +49,9 @@ fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     // Only the fixed cost of a call (for instruction counts under callgrind).
     let fixed_only = std::env::args().any(|a| a == "--fixed");
+    // Ten calls of each side and nothing else, for instruction counts under callgrind
+    // (`rust_calls` and `c_calls` inclusive).
+    let count_only = std::env::args().any(|a| a == "--count");
     let rounds = if quick { 5 } else { 201 };
 
     // The mesh: a deterministic cloud, four influences a vertex summing to one.
@@ -171,6 +175,11 @@ fn main() {
         let rust_out = [read(op[0]), read(on[2])];
         c_call(1);
         assert!(rust_out == [read(op[0]), read(on[2])], "C and Rust outputs differ");
+        if count_only {
+            rust_calls(&mut rust_call, 10);
+            c_calls(&c_call, 10);
+            return;
+        }
 
         // Batches of about 2 ms (from the fastest of a few trial calls).
         let per_call = (0..20)
@@ -265,6 +274,18 @@ fn main() {
         median(&mut fr) * 1e9,
         median(&mut fc) * 1e9
     );
+}
+
+/// `n` Rust calls, as one function callgrind can count.
+#[inline(never)]
+fn rust_calls(f: &mut dyn FnMut(usize), n: usize) {
+    f(n)
+}
+
+/// `n` C ABI calls, as one function callgrind can count.
+#[inline(never)]
+fn c_calls(f: &dyn Fn(usize), n: usize) {
+    f(n)
 }
 
 /// A zeroed descriptor (every pointer NULL, every count 0): the C way to start one.
