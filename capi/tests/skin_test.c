@@ -2,8 +2,9 @@
  * The C test of libskinning: skins the golden file's mesh (written by the Rust API,
  * capi/examples/golden.rs) through the C ABI with every joint type, weight type and
  * slot count, LBS and DQS, every stream set, every backend this machine runs, whole
- * and in sub-ranges with bounds, and requires the same bits. Then provokes every
- * status code the API can return and checks the details and that nothing was written.
+ * and in sub-ranges with bounds, and requires the same bits; four threads skin
+ * disjoint ranges of one mesh at once. Then provokes every status code the API can
+ * return and checks the details and that nothing was written.
  *
  *   cc -std=c99 -Wall -Wextra -pedantic -Werror -Icapi/include capi/tests/skin_test.c \
  *      target/capi/libskinning.a -lpthread -ldl -lm -o skin_test && ./skin_test golden.bin
