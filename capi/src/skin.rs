@@ -234,10 +234,9 @@ struct Raw<T, const N: usize> {
 }
 
 impl<T, const N: usize> Raw<T, N> {
-    /// Whether the stream is given: positions always are, an optional one unless all its
-    /// pointers are NULL.
-    fn given(&self, optional: bool) -> bool {
-        !optional || self.planes.iter().any(|p| !p.is_null())
+    /// Whether an optional stream is given: unless all its pointers are NULL.
+    fn given(&self) -> bool {
+        self.planes.iter().any(|p| !p.is_null())
     }
 
     /// Checks each plane's pointer for `len` elements.
@@ -317,7 +316,7 @@ fn raw_input(i: &skinning_input) -> (Raw<f32, 3>, Option<Raw<f32, 3>>, Option<Ra
     };
     let t = &i.tangents;
     let t = Raw { planes: [t.x, t.y, t.z, t.w], len: t.len, names: &IN_TANGENTS };
-    (p, n.given(true).then_some(n), t.given(true).then_some(t))
+    (p, n.given().then_some(n), t.given().then_some(t))
 }
 
 /// A C output as raw streams.
@@ -330,7 +329,7 @@ fn raw_output(o: &skinning_output) -> (Raw<f32, 3>, Option<Raw<f32, 3>>, Option<
     let n = Raw { planes: [c(q.x), c(q.y), c(q.z)], len: q.len, names: &OUT_NORMALS };
     let q = &o.tangents;
     let t = Raw { planes: [c(q.x), c(q.y), c(q.z), c(q.w)], len: q.len, names: &OUT_TANGENTS };
-    (p, n.given(true).then_some(n), t.given(true).then_some(t))
+    (p, n.given().then_some(n), t.given().then_some(t))
 }
 
 /// The backend a C value names (`None` for `SKINNING_BACKEND_AUTO`).
