@@ -32,24 +32,22 @@ pub const RUN: usize = 256;
 mod sealed {
     use super::*;
 
-    /// What the staged calls need of influences: their size, and a run of them skinned.
+    /// What the staged calls need of influences: their size, and the typed view (with
+    /// a compacted view's counts) handed to a visitor that skins a run of it.
     pub trait RunRange {
         fn vertices(&self) -> usize;
         fn max_joint(&self) -> Option<u32>;
-        /// Skins vertices `r` (a multiple of [`RUN`](super::RUN) from the start) from
-        /// `input` into `output`, both `r.len()` long.
-        // The trait is sealed (no one outside the crate can name it), so the crate-private
-        // token in its signature is out of reach too.
-        #[allow(private_interfaces)]
-        fn run(
-            &self,
-            token: Token,
-            palette: PaletteRef<'_>,
-            r: Range<usize>,
-            input: &SkinInput<'_>,
-            output: &mut SkinOutput<'_>,
-            options: SkinOptions,
-        ) -> Result<(), Error>;
+        fn visit_counted<V: CountedVisitor>(&self, v: V) -> V::Output;
+    }
+
+    /// A call on typed influences and, for compacted ones, their per-vertex counts.
+    pub trait CountedVisitor {
+        type Output;
+        fn visit<J: JointIndex, W: Weight>(
+            self,
+            influences: &Influences<'_, J, W>,
+            counts: Option<&[u8]>,
+        ) -> Self::Output;
     }
 
     pub trait Sealed {}
@@ -502,18 +500,8 @@ impl<J: JointIndex, W: Weight> sealed::RunRange for Influences<'_, J, W> {
     fn max_joint(&self) -> Option<u32> {
         Influences::max_joint(self)
     }
-    #[allow(private_interfaces)]
-    fn run(
-        &self,
-        token: Token,
-        palette: PaletteRef<'_>,
-        r: Range<usize>,
-        input: &SkinInput<'_>,
-        output: &mut SkinOutput<'_>,
-        options: SkinOptions,
-    ) -> Result<(), Error> {
-        let piece = self.slice(r)?;
-        run_validated(token, palette, &piece, None, input, output, options, run_one)
+    fn visit_counted<V: sealed::CountedVisitor>(&self, v: V) -> V::Output {
+        v.visit(self, None)
     }
 }
 
@@ -524,21 +512,8 @@ impl<J: JointIndex, W: Weight> sealed::RunRange for CompactInfluences<'_, J, W> 
     fn max_joint(&self) -> Option<u32> {
         self.influences().max_joint()
     }
-    #[allow(private_interfaces)]
-    fn run(
-        &self,
-        token: Token,
-        palette: PaletteRef<'_>,
-        r: Range<usize>,
-        input: &SkinInput<'_>,
-        output: &mut SkinOutput<'_>,
-        options: SkinOptions,
-    ) -> Result<(), Error> {
-        // Runs start on multiples of `RUN`, itself a multiple of `GROUP`: the pieces
-        // group their vertices as the whole does.
-        let piece = self.slice(r)?;
-        let counts = Some(piece.counts());
-        run_validated(token, palette, piece.influences(), counts, input, output, options, run_one)
+    fn visit_counted<V: sealed::CountedVisitor>(&self, v: V) -> V::Output {
+        v.visit(self.influences(), Some(self.counts()))
     }
 }
 
@@ -549,39 +524,41 @@ impl sealed::RunRange for AnyInfluences<'_> {
     fn max_joint(&self) -> Option<u32> {
         AnyInfluences::max_joint(self)
     }
-    #[allow(private_interfaces)]
-    fn run(
-        &self,
-        token: Token,
-        palette: PaletteRef<'_>,
-        r: Range<usize>,
-        input: &SkinInput<'_>,
-        output: &mut SkinOutput<'_>,
-        options: SkinOptions,
-    ) -> Result<(), Error> {
-        struct V<'c, 'i, 'o> {
-            token: Token,
-            palette: PaletteRef<'c>,
-            r: Range<usize>,
-            input: &'c SkinInput<'i>,
-            output: &'c mut SkinOutput<'o>,
-            options: SkinOptions,
-        }
-        impl InfluencesVisitor for V<'_, '_, '_> {
-            type Output = Result<(), Error>;
+    fn visit_counted<V: sealed::CountedVisitor>(&self, v: V) -> V::Output {
+        struct Plain<V>(V);
+        impl<V: sealed::CountedVisitor> InfluencesVisitor for Plain<V> {
+            type Output = V::Output;
             fn visit<J: JointIndex, W: Weight>(self, i: &Influences<'_, J, W>) -> Self::Output {
-                sealed::RunRange::run(
-                    i,
-                    self.token,
-                    self.palette,
-                    self.r,
-                    self.input,
-                    self.output,
-                    self.options,
-                )
+                self.0.visit(i, None)
             }
         }
-        self.visit(V { token, palette, r, input, output, options })
+        self.visit(Plain(v))
+    }
+}
+
+/// One staged run: vertices `r` (a multiple of [`RUN`] from the start, itself a multiple
+/// of [`crate::compact::GROUP`], so compacted pieces group their vertices as the whole
+/// does) from `input` into `output`, both `r.len()` long.
+struct StagedRun<'c, 'i, 'o> {
+    token: Token,
+    palette: PaletteRef<'c>,
+    r: Range<usize>,
+    input: &'c SkinInput<'i>,
+    output: &'c mut SkinOutput<'o>,
+    options: SkinOptions,
+}
+
+impl sealed::CountedVisitor for StagedRun<'_, '_, '_> {
+    type Output = Result<(), Error>;
+    fn visit<J: JointIndex, W: Weight>(
+        self,
+        influences: &Influences<'_, J, W>,
+        counts: Option<&[u8]>,
+    ) -> Self::Output {
+        let piece = influences.slice(self.r.clone())?;
+        let counts = counts.map(|c| c.get(self.r).unwrap_or_default());
+        let (token, palette, options) = (self.token, self.palette, self.options);
+        run_validated(token, palette, &piece, counts, self.input, self.output, options, run_one)
     }
 }
 
@@ -633,7 +610,15 @@ fn staged(
             if bounds.is_some() {
                 o = o.with_bounds(&mut run_box);
             }
-            influences.run(token, palette, r, &input, &mut o, options)?;
+            let output = &mut o;
+            influences.visit_counted(StagedRun {
+                token,
+                palette,
+                r,
+                input: &input,
+                output,
+                options,
+            })?;
         }
         if let Some(b) = &mut bounds {
             *b = b.raw_merge(run_box);
