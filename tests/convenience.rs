@@ -63,22 +63,7 @@ impl Case {
 
     /// `Backend::skin` on planes: positions, normals, tangents and the box.
     fn planar(&self, b: Backend, infl: &Influences<'_, u8, Unorm8>, o: SkinOptions) -> Planar {
-        let (p, n, t) = (
-            Vec3Buffer::from_vec3(&self.pos),
-            Vec3Buffer::from_vec3(&self.nrm),
-            Vec4Buffer::from_vec4(&self.tan),
-        );
-        let len = self.pos.len();
-        let (mut op, mut on, mut ot) =
-            (Vec3Buffer::zeroed(len), Vec3Buffer::zeroed(len), Vec4Buffer::zeroed(len));
-        let mut bounds = Aabb::EMPTY;
-        let input = SkinInput::new(p.planes()).with_normals(n.planes()).with_tangents(t.planes());
-        let mut output = SkinOutput::new(op.planes_mut())
-            .with_normals(on.planes_mut())
-            .with_tangents(ot.planes_mut())
-            .with_bounds(&mut bounds);
-        b.skin(&self.palette, infl, &input, &mut output, o).unwrap();
-        Planar { pos: op.to_vec3(), nrm: on.to_vec3(), tan: ot.to_interleaved(), bounds }
+        planar_streams(self, b, &self.palette, infl, None, (true, true), o)
     }
 }
 
@@ -464,4 +449,156 @@ fn backend_names_parse_and_unknown_names_are_kept() {
         e.is_truncated() && long.starts_with(e.name()) && e.name().len() <= ParseBackendError::KEPT
     );
     assert_eq!("AVX2".parse::<Backend>().unwrap_err().name(), "AVX2");
+}
+
+/// Planar `skin` (or `skin_compact`) with the streams `(normals, tangents)` asks for:
+/// positions, normals, tangents (empty when off) and the box.
+fn planar_streams<P: PaletteEntry>(
+    c: &Case,
+    b: Backend,
+    palette: &[P],
+    infl: &Influences<'_, u8, Unorm8>,
+    compact: Option<&CompactInfluences<'_, u8, Unorm8>>,
+    (normals, tangents): (bool, bool),
+    o: SkinOptions,
+) -> Planar {
+    let (p, n, t) = (
+        Vec3Buffer::from_vec3(&c.pos),
+        Vec3Buffer::from_vec3(&c.nrm),
+        Vec4Buffer::from_vec4(&c.tan),
+    );
+    let len = c.pos.len();
+    let (mut op, mut on, mut ot) =
+        (Vec3Buffer::zeroed(len), Vec3Buffer::zeroed(len), Vec4Buffer::zeroed(len));
+    let mut bounds = Aabb::EMPTY;
+    let input = SkinInput::new(p.planes()).with_normals(n.planes()).with_tangents(t.planes());
+    let mut output = SkinOutput::new(op.planes_mut()).with_bounds(&mut bounds);
+    if normals {
+        output = output.with_normals(on.planes_mut());
+    }
+    if tangents {
+        output = output.with_tangents(ot.planes_mut());
+    }
+    match compact {
+        Some(k) => b.skin_compact(palette, k, &input, &mut output, o).unwrap(),
+        None => b.skin(palette, infl, &input, &mut output, o).unwrap(),
+    }
+    Planar {
+        pos: op.to_vec3(),
+        nrm: if normals { on.to_vec3() } else { Vec::new() },
+        tan: if tangents { ot.to_interleaved() } else { Vec::new() },
+        bounds,
+    }
+}
+
+/// The kernel's buffered path against its planar path, for every stream set (tangents
+/// without normals included: that job runs through the normals instance), both methods,
+/// plain and compacted influences, the box on and off, and every tail: the same bits,
+/// and only the layout's bytes written.
+#[test]
+fn vertex_buffer_matches_planar_for_every_stream_set_method_and_compaction() {
+    for b in Backend::available() {
+        for (i, &n) in SIZES.iter().enumerate() {
+            let c = case(n, 301 + i as u64);
+            let buf = c.buffer();
+            let compact = CompactBuffer::new(&buf.view());
+            let mut dq = vec![DualQuat::IDENTITY; c.palette.len()];
+            dual_quats_from_matrices(&c.palette, &mut dq).unwrap();
+            for streams in [(false, false), (true, false), (false, true), (true, true)] {
+                // Attributes in an unusual order with gaps: tangent, gap, normal, position.
+                let layout = VertexLayout {
+                    stride: 60,
+                    position: 44,
+                    normal: streams.0.then_some(28),
+                    tangent: streams.1.then_some(4),
+                };
+                for (case_no, compacted) in [false, true].into_iter().enumerate() {
+                    let o = SkinOptions::default().with_renormalize((i + case_no) % 2 == 0);
+                    let k = compacted.then(|| compact.view());
+                    for dqs in [false, true] {
+                        let want = if dqs {
+                            planar_streams(&c, b, &dq, &buf.view(), k.as_ref(), streams, o)
+                        } else {
+                            planar_streams(&c, b, &c.palette, &buf.view(), k.as_ref(), streams, o)
+                        };
+                        let p = Vec3Buffer::from_vec3(&c.pos);
+                        let (nr, t) =
+                            (Vec3Buffer::from_vec3(&c.nrm), Vec4Buffer::from_vec4(&c.tan));
+                        let input = SkinInput::new(p.planes())
+                            .with_normals(nr.planes())
+                            .with_tangents(t.planes());
+                        let mut bytes = vec![0x5Au8; n * layout.stride];
+                        let mut bounds = Aabb::EMPTY;
+                        let boxed = n % 2 == 0;
+                        let mut out = VertexBufferOutput::new(&mut bytes, layout);
+                        if boxed {
+                            out = out.with_bounds(&mut bounds);
+                        }
+                        let r = match (dqs, &k) {
+                            (false, None) => {
+                                b.skin_vertex_buffer(&c.palette, &buf.view(), &input, &mut out, o)
+                            }
+                            (false, Some(k)) => {
+                                b.skin_vertex_buffer(&c.palette, k, &input, &mut out, o)
+                            }
+                            (true, None) => {
+                                b.skin_vertex_buffer(&dq, &buf.view(), &input, &mut out, o)
+                            }
+                            (true, Some(k)) => b.skin_vertex_buffer(&dq, k, &input, &mut out, o),
+                        };
+                        r.unwrap();
+                        let what = format!(
+                            "{b} n={n} streams={streams:?} compacted={compacted} dqs={dqs}"
+                        );
+                        let f = |v: &[u8], at: usize| {
+                            f32::from_ne_bytes(v[at..at + 4].try_into().unwrap())
+                        };
+                        let mut written = vec![false; layout.stride];
+                        written[44..56].fill(true);
+                        if streams.0 {
+                            written[28..40].fill(true);
+                        }
+                        if streams.1 {
+                            written[4..20].fill(true);
+                        }
+                        for (v, vertex) in bytes.chunks_exact(layout.stride).enumerate() {
+                            let got3 = |at: usize| {
+                                [f(vertex, at), f(vertex, at + 4), f(vertex, at + 8)]
+                                    .map(f32::to_bits)
+                            };
+                            assert_eq!(
+                                got3(44),
+                                want.pos[v].to_array().map(f32::to_bits),
+                                "{what} v={v} position"
+                            );
+                            if streams.0 {
+                                assert_eq!(
+                                    got3(28),
+                                    want.nrm[v].to_array().map(f32::to_bits),
+                                    "{what} v={v} normal"
+                                );
+                            }
+                            if streams.1 {
+                                let tan =
+                                    [f(vertex, 4), f(vertex, 8), f(vertex, 12), f(vertex, 16)];
+                                assert_eq!(
+                                    tan.map(f32::to_bits),
+                                    want.tan[v].map(f32::to_bits),
+                                    "{what} v={v} tangent"
+                                );
+                            }
+                            for (at, &w) in written.iter().enumerate() {
+                                if !w {
+                                    assert_eq!(vertex[at], 0x5A, "{what} v={v}: byte {at} written");
+                                }
+                            }
+                        }
+                        if boxed {
+                            assert_eq!(bits_box(bounds), bits_box(want.bounds), "{what} box");
+                        }
+                    }
+                }
+            }
+        }
+    }
 }

@@ -21,7 +21,10 @@
 //!   min/max of the positions written (zeros as `+0.0`), and is untouched on error;
 //! * the same call cut in two at a vertex the flags pick, through the sub-range views
 //!   (`Influences::split_at`, `SkinInput::slice`, `SkinOutput::split_at`), writes the
-//!   same values and its merged boxes give the same box bits.
+//!   same values and its merged boxes give the same box bits;
+//! * the same call into an interleaved vertex buffer (`skin_vertex_buffer`, a layout the
+//!   flags pick, with gaps) writes the same bits and box, and no byte outside the
+//!   layout's attributes.
 //!
 //! Every plane (inputs, outputs, joints, weights, the palette) is its own heap block of
 //! exactly its length, so a read or write past its end is caught by AddressSanitizer.
@@ -344,6 +347,19 @@ fn run<J: FuzzJoint, W: FuzzWeight>(b: &mut Bytes<'_>) {
                     }
                 }
                 assert_eq!(box_bits(&merged), expected_box(&out), "{name}: cut at {cut}: box");
+                let (vb, vb_box) = match &dq {
+                    None => skin_vb(bk, flags, &palette, &infl, &input, nrm_out, tan_out, opts),
+                    Some(dq) => skin_vb(bk, flags, dq, &infl, &input, nrm_out, tan_out, opts),
+                };
+                for (i, (a, b)) in out.iter().zip(&vb).enumerate() {
+                    if want[i].is_some() {
+                        assert!(
+                            a.iter().zip(b.iter()).all(|(&x, &y)| x.to_bits() == y.to_bits()),
+                            "{name}: vertex buffer: plane {i}"
+                        );
+                    }
+                }
+                assert_eq!(box_bits(&vb_box), expected_box(&out), "{name}: vertex buffer: box");
             }
             (Ok(()), None) => {
                 panic!("{name}: Ok, but the call should fail with one of {reasons:?}")
@@ -407,6 +423,63 @@ fn skin_cut<P: PaletteEntry, J: FuzzJoint, W: FuzzWeight>(
         bk.skin(palette, &i, &inp, &mut o, opts).expect("the whole call succeeded");
     }
     (out, boxes[0].merge(boxes[1]))
+}
+
+/// The call again into an interleaved vertex buffer (its own heap block of exactly
+/// `n × stride` bytes, prefilled with a marker byte) whose layout the flags pick:
+/// position, normal and tangent at offsets with gaps between and after them. Returns
+/// the attributes read back as planes (in `out`'s order) and the box; checks that no
+/// other byte was written.
+#[allow(clippy::too_many_arguments)]
+fn skin_vb<P: PaletteEntry, J: FuzzJoint, W: FuzzWeight>(
+    bk: Backend,
+    flags: u16,
+    palette: &[P],
+    infl: &Influences<'_, J, W>,
+    input: &SkinInput<'_>,
+    nrm_out: bool,
+    tan_out: bool,
+    opts: SkinOptions,
+) -> (Vec<Vec<f32>>, Aabb) {
+    let gap = usize::from(flags >> 8) % 5;
+    let mut at = gap;
+    let mut next = |on: bool, size: usize| {
+        on.then(|| {
+            let o = at;
+            at += size + gap;
+            o
+        })
+    };
+    // Tangent first, then position, then normal: not the planar order.
+    let tangent = next(tan_out, 16);
+    let position = next(true, 12).expect("always");
+    let normal = next(nrm_out, 12);
+    let layout = VertexLayout { stride: at + gap, position, normal, tangent };
+    let n = infl.len();
+    let mut bytes = vec![0xC3u8; n * layout.stride].into_boxed_slice();
+    let mut bounds = Aabb::EMPTY;
+    let mut output = VertexBufferOutput::new(&mut bytes, layout).with_bounds(&mut bounds);
+    bk.skin_vertex_buffer(palette, infl, input, &mut output, opts)
+        .expect("the planar call succeeded");
+    let mut planes = vec![Vec::new(); 10];
+    let mut mine = vec![false; layout.stride];
+    let attrs = [(Some(position), 0, 3), (normal, 3, 3), (tangent, 6, 4)];
+    for (o, first, count) in attrs {
+        let Some(o) = o else { continue };
+        mine[o..o + 4 * count].fill(true);
+        for c in 0..count {
+            planes[first + c] = bytes
+                .chunks_exact(layout.stride)
+                .map(|v| f32::from_ne_bytes(v[o + 4 * c..o + 4 * c + 4].try_into().expect("4")))
+                .collect();
+        }
+    }
+    for (v, vertex) in bytes.chunks_exact(layout.stride).enumerate() {
+        for (i, (&b, &m)) in vertex.iter().zip(&mine).enumerate() {
+            assert!(m || b == 0xC3, "vertex buffer: vertex {v} byte {i} written");
+        }
+    }
+    (planes, bounds)
 }
 
 /// A plane view constructor's result: what the model says planes of these lengths give.
