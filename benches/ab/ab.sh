@@ -10,6 +10,8 @@
 # AB_COUNTS names a file of one count byte per vertex (repeated to N): slots past a
 # vertex's count get weight 0, and both revisions run `CompactBuffer` + `skin_compact`.
 # Only the skinning loop is timed (view and compaction set-up are outside the clock).
+# AB_VB=1: both revisions skin into a packed interleaved vertex buffer (`skin_vertex_buffer`,
+# u16 joints and f32 weights) instead of output planes.
 # LAYOUT: staggered (planes 340 bytes apart modulo 4 KiB) or aligned (every plane at
 # the same page offset). The run is pinned with `taskset -c 1` when taskset exists.
 # Every cell checks that both revisions give the same bits before it is timed; a

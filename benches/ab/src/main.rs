@@ -24,6 +24,8 @@ struct Data {
     j8: Vec<Vec<u8>>,
     wf: Vec<Vec<f32>>,
     wq: Vec<Vec<u16>>,
+    /// AB_VB: a packed interleaved vertex buffer both revisions skin into instead.
+    vb: Vec<u8>,
 }
 
 fn data(n: usize, k: usize, aligned: bool, seed: u64) -> Data {
@@ -87,7 +89,7 @@ fn data(n: usize, k: usize, aligned: bool, seed: u64) -> Data {
         }
         wq[0][i] = (65535 - s).max(0) as u16;
     }
-    Data { n, k, pal, buf, stride, j16, j8, wf, wq }
+    Data { n, k, pal, buf, stride, j16, j8, wf, wq, vb: vec![0; n * 24] }
 }
 
 macro_rules! engine {
@@ -164,6 +166,18 @@ macro_rules! engine {
                     let j: Vec<&[u16]> = d.j16.iter().map(|v| &v[..]).collect();
                     let w: Vec<&[f32]> = d.wf.iter().map(|v| &v[..]).collect();
                     let inf = Influences::new(&j, &w, 64, WeightSumPolicy::DEFAULT).unwrap();
+                    if std::env::var_os("AB_VB").is_some() {
+                        // A packed vertex buffer (P or P+N) instead of the output planes.
+                        let layout = VertexLayout::packed(normals, false);
+                        let bytes = &mut d.vb[..n * layout.stride];
+                        let mut vb = VertexBufferOutput::new(bytes, layout);
+                        let t = std::time::Instant::now();
+                        for _ in 0..reps {
+                            b.skin_vertex_buffer(&rd.pal, &inf, &input, &mut vb, SkinOptions::default())
+                                .unwrap();
+                        }
+                        return t.elapsed().as_secs_f64();
+                    }
                     if std::env::var_os("AB_COUNTS").is_some() {
                         let c = CompactBuffer::new(&inf);
                         let v = c.view();
@@ -220,9 +234,10 @@ fn main() {
                 // bit check
                 new::run(bnew, &rn, &mut d, nrm, q, 1);
                 let a1: Vec<u32> = d.buf[6 * d.stride..].iter().map(|f| f.to_bits()).collect();
+                let v1 = d.vb.clone();
                 old::run(bold, &ro, &mut d, nrm, q, 1);
                 let a2: Vec<u32> = d.buf[6 * d.stride..].iter().map(|f| f.to_bits()).collect();
-                assert!(a1 == a2, "outputs differ {bn} K={k}");
+                assert!(a1 == a2 && v1 == d.vb, "outputs differ {bn} K={k}");
                 // reps for ~2 ms
                 let t = new::run(bnew, &rn, &mut d, nrm, q, 3);
                 let reps = ((0.002 / (t / 3.0)) as usize).max(1);
