@@ -491,10 +491,10 @@ fn planar_streams<P: PaletteEntry>(
     }
 }
 
-/// The kernel's buffered path against its planar path, for every stream set (tangents
-/// without normals included: that job runs through the normals instance), both methods,
-/// plain and compacted influences, the box on and off, and every tail: the same bits,
-/// and only the layout's bytes written.
+/// Vertex buffers against planar `skin`, for every stream set (tangents without normals
+/// included: that job runs through the normals instance), both methods, plain and
+/// compacted influences, the box on and off, and every tail: the same bits, and only
+/// the layout's bytes written.
 #[test]
 fn vertex_buffer_matches_planar_for_every_stream_set_method_and_compaction() {
     for b in Backend::available() {
