@@ -112,9 +112,9 @@ impl skinning_influences {
             return None;
         }
         let at = self.opaque[1..].as_ptr() as *const Stored;
+        // The caller keeps the planes it points to valid, as the shorter lifetime claims.
         // SAFETY: the token says `skinning_influences_init` wrote a `Stored` there
-        // (unaligned reads need no alignment); the caller keeps the planes it points to
-        // valid, which is what the shorter lifetime claims.
+        // (unaligned reads need no alignment).
         Some(unsafe { at.read_unaligned() })
     }
 

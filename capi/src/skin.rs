@@ -427,10 +427,11 @@ unsafe fn skin_c<P: CPalette>(
         }
     };
     let range = range.as_ref();
-    // SAFETY: (this and every `planes`/`planes_mut` below) each pointer passed the
-    // checks above for its stream's whole length, and a cut is a sub-range of it;
-    // outputs overlap nothing else; the caller keeps all of them valid, and unwritten
-    // by anyone else, for the call (the contract).
+    // For this and every `planes`/`planes_mut` below: each pointer passed the checks
+    // above for its stream's whole length, and a cut is a sub-range of it; outputs
+    // overlap nothing else; the caller keeps all of them valid, and unwritten by
+    // anyone else, for the call (the contract).
+    // SAFETY: checked pointers, sub-ranges, no overlap, the contract (just above).
     let [x, y, z] = unsafe { planes(ip.cut(range)?) };
     let mut sin = SkinInput::new(Vec3Planes::new(x, y, z)?);
     if let Some(s) = &inn {

@@ -550,9 +550,9 @@ fn report(failure: Failure, info: *mut skinning_error_info) -> skinning_status {
     // A formatting error only shortens the message.
     let _ = failure.write_message(&mut w);
     if !info.is_null() && info.is_aligned() {
-        // SAFETY: the caller passes either NULL or a pointer to a `skinning_error_info`
-        // it owns (the documented contract of every function); it is aligned (checked)
-        // and no reference into it is alive.
+        // NULL or a `skinning_error_info` the caller owns: every function's contract.
+        // SAFETY: that contract; the pointer is aligned (checked), no reference into it
+        // is alive.
         unsafe { info.write(details) };
     }
     details.status
