@@ -28,26 +28,10 @@ use skinning::glam::{Affine3A, Mat4, Quat, Vec3};
 use skinning::skeleton::Skeleton;
 use skinning::*;
 
-/// xorshift64: the file is the same on every run.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn f(&mut self) -> f32 {
-        (self.next() >> 40) as f32 / (1u64 << 24) as f32
-    }
-    fn range(&mut self, a: f32, b: f32) -> f32 {
-        a + (b - a) * self.f()
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-}
+// xorshift64, the root tests' generator: the file is the same on every run.
+#[path = "../../tests/support/rng.rs"]
+mod rng;
+use rng::Rng;
 
 /// Vertices of the mesh: not a multiple of 16, so every backend runs a tail.
 const VERTICES: usize = 1003;

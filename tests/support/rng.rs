@@ -1,5 +1,5 @@
 //! The tests' deterministic generator (xorshift64), so failures reproduce. Shared by
-//! `tests/skin.rs` and `tests/convenience.rs` through `#[path]`.
+//! `tests/skin.rs`, `tests/convenience.rs` and `capi/examples/golden.rs` through `#[path]`.
 #![allow(dead_code)]
 
 /// xorshift64; the seed must not be zero.
@@ -21,5 +21,10 @@ impl Rng {
     /// Uniform in [a, b).
     pub fn range(&mut self, a: f32, b: f32) -> f32 {
         a + (b - a) * self.f()
+    }
+
+    /// `0..n` (`n > 0`), by remainder.
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
     }
 }
