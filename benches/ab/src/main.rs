@@ -16,7 +16,6 @@ impl Rng {
 
 struct Data {
     n: usize,
-    k: usize,
     pal: Vec<[f32; 12]>,
     buf: Vec<f32>, // all vertex planes: 0..3 pos, 3..6 nrm, 6..9 out pos, 9..12 out nrm
     stride: usize,
@@ -89,7 +88,7 @@ fn data(n: usize, k: usize, aligned: bool, seed: u64) -> Data {
         }
         wq[0][i] = (65535 - s).max(0) as u16;
     }
-    Data { n, k, pal, buf, stride, j16, j8, wf, wq, vb: vec![0; n * 24] }
+    Data { n, pal, buf, stride, j16, j8, wf, wq, vb: vec![0; n * 24] }
 }
 
 macro_rules! engine {
@@ -243,7 +242,7 @@ fn main() {
                 let reps = ((0.002 / (t / 3.0)) as usize).max(1);
                 let (mut rnew, mut rold, mut ratio) = (vec![], vec![], vec![]);
                 for r in 0..rounds {
-                    let mut time = |which: bool, d: &mut Data| {
+                    let time = |which: bool, d: &mut Data| {
                         let t = if which {
                             new::run(bnew, &rn, d, nrm, q, reps)
                         } else {

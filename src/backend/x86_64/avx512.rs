@@ -135,10 +135,7 @@ impl Simd for Avx512 {
     ) -> __m512 {
         // SAFETY: `Gather` guarantees the offset addresses a whole 48-byte entry inside
         // the palette; the mask reads exactly those 12 floats. The token proves AVX-512F.
-        unsafe {
-            let m = g.palette().as_ptr().cast::<u8>().add(g.offset(k, i)).cast::<f32>();
-            _mm512_maskz_loadu_ps(0x0fff, m)
-        }
+        unsafe { _mm512_maskz_loadu_ps(0x0fff, super::entry_ptr(g, k, i)) }
     }
     #[inline(always)]
     fn mat_scale(self, m: __m512, w: f32) -> __m512 {

@@ -31,7 +31,7 @@ macro_rules! has_feature {
 pub(crate) use has_feature;
 
 /// Where slot `k`'s palette entry for lane `i` starts (`Gather::offset` bytes into the
-/// palette), for the SSE2 and AVX2 gathers.
+/// palette), for the SSE2, AVX2 and AVX-512 gathers.
 ///
 /// With one slot, LLVM's SLP vectoriser computes a block's `LANES` offsets with vector
 /// multiplies (`vpmovzxwd`, `vpmulld`) and extracts each one (`vpextrd`), which puts
