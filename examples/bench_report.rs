@@ -440,6 +440,7 @@ fn characters() -> Result<Vec<Character>, Box<dyn std::error::Error>> {
 }
 
 /// Median over rounds of `a`'s rate ÷ `b`'s rate in the same round.
+#[cfg(not(target_arch = "wasm32"))]
 fn round_ratio(r: &Results, a: Engine, b: Engine) -> Option<f64> {
     let ta = &r.series.iter().find(|s| s.engine == a)?.times;
     let tb = &r.series.iter().find(|s| s.engine == b)?.times;
@@ -451,7 +452,8 @@ fn round_ratio(r: &Results, a: Engine, b: Engine) -> Option<f64> {
 /// The "threads and bounds" section (issue 13): `skin` against `par_skin` (every core)
 /// at 100k and 1M, and against `skin` with the box of the positions at 10k and 1M;
 /// K = 4, P+N, the detected backend. `bandwidth` (the same bytes moved, no arithmetic,
-/// one thread) is the memory bound the scaling model in BENCHMARKS.md starts from.
+/// one thread) is the memory bound the scaling model in BENCHMARKS.md starts from, and
+/// `bandwidth, every core` the same split over every core: `par_skin`'s own ceiling.
 #[cfg(not(target_arch = "wasm32"))]
 fn threads_and_bounds(rounds: usize, quick: bool) -> String {
     let best = Backend::detect();
@@ -461,7 +463,9 @@ fn threads_and_bounds(rounds: usize, quick: bool) -> String {
     let _ = writeln!(
         md,
         "Backend {}; {cores} cores (rayon's pool); K=4, P+N. Median M vertices/s; ratios are medians \
-         of per-round ratios.\n\n| vertices | engine | M/s | ÷ `skin` (1 thread) | `skin` ÷ bandwidth |\n|---:|---|---:|---:|---:|",
+         of per-round ratios. The last column is the engine's rate ÷ the rate of `bandwidth` on as many \
+         threads (one for `skin`, every core for `par_skin`); `bandwidth, every core` ÷ `bandwidth` \
+         is how far the memory system itself scales.\n\n| vertices | engine | M/s | ÷ `skin` (1 thread) | ÷ bandwidth (same threads) |\n|---:|---|---:|---:|---:|",
         best.name()
     );
     let sizes: &[(usize, bool)] = if quick {
@@ -472,20 +476,47 @@ fn threads_and_bounds(rounds: usize, quick: bool) -> String {
     for &(n, bounds) in sizes {
         let other = if bounds { Engine::Bounded(best) } else { Engine::Parallel(best) };
         let c = Config { n, slots: 4, streams: Streams::Pn, quantised: false };
-        let r = run_config(c, &[plain, other, Engine::Bandwidth], rounds);
-        let bw = round_ratio(&r, plain, Engine::Bandwidth).unwrap_or(f64::NAN);
-        for e in [plain, other] {
-            let ratio = round_ratio(&r, e, plain).unwrap_or(f64::NAN);
+        let (one, all) = (Engine::Bandwidth, Engine::ParallelBandwidth);
+        let engines: &[Engine] =
+            if bounds { &[plain, other, one] } else { &[plain, other, one, all] };
+        let r = run_config(c, engines, rounds);
+        let q = |a, b| round_ratio(&r, a, b).unwrap_or(f64::NAN);
+        let rows: &[(Engine, Option<Engine>)] = if bounds {
+            &[(plain, Some(one)), (other, None)]
+        } else {
+            &[(plain, Some(one)), (other, Some(all)), (all, Some(one))]
+        };
+        for &(e, against) in rows {
             let _ = writeln!(
                 md,
-                "| {} | {} | {:.1} | **{ratio:.3}** | {} |",
+                "| {} | {} | {:.1} | {} | {} |",
                 thousands(n),
                 e.name(),
                 r.median(e).unwrap_or(f64::NAN),
-                if e == plain { format!("{:.2}", 1.0 / bw) } else { String::new() }
+                if e == all { String::new() } else { format!("**{:.3}**", q(e, plain)) },
+                against.map_or(String::new(), |b| format!("{:.2}", q(e, b)))
             );
         }
     }
+    // The fixed cost of one fork-join as `par_skin` does it from a thread outside the
+    // pool (`rayon::join` there hands both halves to the pool's workers and blocks until
+    // they are done), with nothing to do in either half.
+    let mut t: Vec<f64> = (0..if quick { 51 } else { 1001 })
+        .map(|_| {
+            let s = Instant::now();
+            rayon::join(|| std::hint::black_box(1), || std::hint::black_box(2));
+            s.elapsed().as_secs_f64() * 1e6
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    let _ = writeln!(
+        md,
+        "\nOne `rayon::join` of two empty closures from this (non-pool) thread, {} calls back to back: \
+         median {:.1} µs, 90th percentile {:.1} µs.",
+        t.len(),
+        t[t.len() / 2],
+        t[t.len() * 9 / 10]
+    );
     md
 }
 

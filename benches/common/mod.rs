@@ -425,6 +425,9 @@ pub enum Engine {
     NaiveGlamDqs,
     /// The memory-traffic bound: the same bytes read and written, no arithmetic.
     Bandwidth,
+    /// `Bandwidth` split over every core ([`Scene::par_bandwidth`]).
+    #[cfg(not(target_arch = "wasm32"))]
+    ParallelBandwidth,
     /// ozz-animation-rs's `SkinningJob` (positions and normals only: its tangents are
     /// three floats, the crate's four).
     #[cfg(skinning_ozz_rs)]
@@ -493,6 +496,8 @@ impl Engine {
             Engine::NaiveGlam => "naive_glam",
             Engine::NaiveGlamDqs => "naive_glam DQS",
             Engine::Bandwidth => "bandwidth",
+            #[cfg(not(target_arch = "wasm32"))]
+            Engine::ParallelBandwidth => "bandwidth, every core",
             #[cfg(skinning_ozz_rs)]
             Engine::OzzRs => "ozz_rs",
         }
@@ -510,7 +515,16 @@ impl Engine {
                 | Engine::Compact(_)
                 | Engine::CompactSorted(_)
                 | Engine::Bandwidth
-        )
+        ) || self.is_parallel_bandwidth()
+    }
+
+    /// `ParallelBandwidth` (which wasm32 lacks).
+    fn is_parallel_bandwidth(self) -> bool {
+        #[cfg(not(target_arch = "wasm32"))]
+        if self == Engine::ParallelBandwidth {
+            return true;
+        }
+        false
     }
 
     /// Whether the engine runs `streams` (ozz_rs: not tangents).
@@ -558,6 +572,8 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
             Engine::NaiveGlam => self.naive_glam(streams, out),
             Engine::NaiveGlamDqs => self.naive_glam_dq(streams, out),
             Engine::Bandwidth => self.bandwidth(streams, out),
+            #[cfg(not(target_arch = "wasm32"))]
+            Engine::ParallelBandwidth => self.par_bandwidth(streams, out),
             #[cfg(skinning_ozz_rs)]
             Engine::OzzRs => self.ozz_rs(streams, out),
         }
@@ -811,6 +827,52 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
         std::hint::black_box(fold);
     }
 
+    /// [`Scene::bandwidth`] on every core: the vertices cut into one piece per thread
+    /// (`std::thread::scope`, one spawn per thread and call: a few µs against the
+    /// 0.3–5 ms a call takes at 100k–1M vertices), each thread copying its piece of
+    /// every vertex plane and folding its share of the influence bytes. What the memory
+    /// system gives all cores together: `par_skin`'s ceiling.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn par_bandwidth(&self, streams: Streams, out: &mut Outputs) {
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let chunk = self.n.div_ceil(threads).max(1);
+        let tan = self.tan.planes();
+        let [tx, ty, tz] = tan.xyz().planes();
+        let mut src: Vec<&[f32]> = self.pos.planes().planes().to_vec();
+        let (mut dpos, mut dnrm, mut dtan) =
+            (out.pos.planes_mut(), out.nrm.planes_mut(), out.tan.planes_mut());
+        let mut dst: Vec<&mut [f32]> = dpos.planes_mut().into_iter().collect();
+        if streams.normals() {
+            src.extend(self.nrm.planes().planes());
+            dst.extend(dnrm.planes_mut());
+        }
+        if streams.tangents() {
+            src.extend([tx, ty, tz, tan.w()]);
+            dst.extend(dtan.planes_mut());
+        }
+        // Per thread: its piece of each plane, and its share of the influence bytes.
+        let mut pieces: Vec<Vec<(&[f32], &mut [f32])>> = (0..threads).map(|_| Vec::new()).collect();
+        for (s, d) in src.into_iter().zip(dst) {
+            for (p, sd) in pieces.iter_mut().zip(s.chunks(chunk).zip(d.chunks_mut(chunk))) {
+                p.push(sd);
+            }
+        }
+        let joints: &[u8] = bytemuck::cast_slice(self.influences.joints());
+        let weights: &[u8] = bytemuck::cast_slice(self.influences.weights());
+        let (jc, wc) =
+            (joints.len().div_ceil(threads).max(1), weights.len().div_ceil(threads).max(1));
+        std::thread::scope(|sc| {
+            for ((p, j), w) in pieces.into_iter().zip(joints.chunks(jc)).zip(weights.chunks(wc)) {
+                sc.spawn(move || {
+                    for (s, d) in p {
+                        d.copy_from_slice(s);
+                    }
+                    std::hint::black_box(xor_fold(j) ^ xor_fold(w));
+                });
+            }
+        });
+    }
+
     /// Runs `engine` and checks its output against the scalar backend: bit for bit for
     /// the crate's backends, to 1e-3 for glam (other op order), exact copies for
     /// `bandwidth`. A benchmark that computes garbage fails here instead of reporting.
@@ -919,6 +981,13 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
             }
             Engine::Bandwidth => {
                 assert!(bits_eq3(&got.pos, &self.pos), "{name} did not copy the positions");
+            }
+            #[cfg(not(target_arch = "wasm32"))]
+            Engine::ParallelBandwidth => {
+                assert!(bits_eq3(&got.pos, &self.pos), "{name} did not copy the positions");
+                if streams.normals() {
+                    assert!(bits_eq3(&got.nrm, &self.nrm), "{name} did not copy the normals");
+                }
             }
             #[cfg(skinning_ozz_rs)]
             Engine::OzzRs => {
