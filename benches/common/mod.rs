@@ -515,16 +515,7 @@ impl Engine {
                 | Engine::Compact(_)
                 | Engine::CompactSorted(_)
                 | Engine::Bandwidth
-        ) || self.is_parallel_bandwidth()
-    }
-
-    /// `ParallelBandwidth` (which wasm32 lacks).
-    fn is_parallel_bandwidth(self) -> bool {
-        #[cfg(not(target_arch = "wasm32"))]
-        if self == Engine::ParallelBandwidth {
-            return true;
-        }
-        false
+        )
     }
 
     /// Whether the engine runs `streams` (ozz_rs: not tangents).
@@ -828,10 +819,10 @@ impl<J: JointIndex, W: Weight> Scene<J, W> {
     }
 
     /// [`Scene::bandwidth`] on every core: the vertices cut into one piece per thread
-    /// (`std::thread::scope`, one spawn per thread and call: a few µs against the
-    /// 0.3–5 ms a call takes at 100k–1M vertices), each thread copying its piece of
-    /// every vertex plane and folding its share of the influence bytes. What the memory
-    /// system gives all cores together: `par_skin`'s ceiling.
+    /// (`std::thread::scope`), each thread copying its piece of every vertex plane and
+    /// folding its share of the influence bytes. What the memory system gives all cores
+    /// together, `par_skin`'s ceiling, plus the cost of starting and joining a thread
+    /// per core on every call (large on a VM whose idle vCPUs sleep: BENCHMARKS.md).
     #[cfg(not(target_arch = "wasm32"))]
     pub fn par_bandwidth(&self, streams: Streams, out: &mut Outputs) {
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
