@@ -2,6 +2,7 @@
 //! choice of backend (detected once at run time with `std` on x86_64, fixed at compile
 //! time elsewhere).
 
+use crate::backend::Entry;
 #[cfg(target_arch = "aarch64")]
 use crate::backend::neon;
 #[cfg(feature = "nightly")]
@@ -12,13 +13,13 @@ use crate::backend::simd128;
 #[cfg(target_arch = "x86_64")]
 use crate::backend::x86_64;
 use crate::bounds::Aabb;
-use crate::compact::CompactInfluences;
+use crate::compact::{CompactInfluences, GROUP};
 use crate::error::{Error, Stream, check_len};
 use crate::job::Job;
 use crate::palette::{PaletteEntry, PaletteRef};
 use crate::streams::{
-    AnyInfluences, Influences, InfluencesVisitor, JointIndex, MAX_INFLUENCES, Unorm8, Unorm16,
-    Vec3Planes, Vec3PlanesMut, Vec4Planes, Vec4PlanesMut, Weight,
+    AnyInfluences, Influences, InfluencesVisitor, JointIndex, MAX_INFLUENCES, Vec3Planes,
+    Vec3PlanesMut, Vec4Planes, Vec4PlanesMut, Weight,
 };
 
 /// The vertex streams to skin. Positions are always read; normals and tangents only
@@ -696,13 +697,6 @@ fn detect() -> Backend {
     detect_uncached()
 }
 
-/// Runs a backend on a job of any joint and weight type by handing it to the one
-/// non-generic instance for its concrete types ([`run_concrete`]).
-///
-/// The public entry points are generic, so without this every crate that calls them
-/// would compile its own copy of every backend's kernels (8 slot counts × 4 stream sets
-/// per backend and type pair). Funnelled through six concrete functions, the kernels
-/// are compiled once, in this crate, and callers only instantiate this small match.
 /// One job on the calling thread; its box.
 pub(crate) fn run_one<J: JointIndex, W: Weight>(t: Token, mut job: Job<'_, J, W>) -> Option<Aabb> {
     if job.len > 0 {
@@ -711,35 +705,98 @@ pub(crate) fn run_one<J: JointIndex, W: Weight>(t: Token, mut job: Job<'_, J, W>
     job.bounds
 }
 
+/// Runs a backend on a job of any joint and weight type through the kernels of one
+/// type pair, `u16` joints and `f32` weights ([`native`]): such a job directly, any
+/// other in pieces of [`STAGE`] vertices whose joints are widened and weights
+/// dequantised into stack arrays first ([`staged`]).
+///
+/// One type pair instead of six is a sixth of the kernel instances (the library's
+/// release build went from 77 to 15 s on the machine of ARCHITECTURE.md's
+/// "Instances"), and none of them is compiled outside this crate: the public entry
+/// points are generic, but what they instantiate in a caller's crate is this function
+/// and the staging loop, not the kernels.
 fn run<J: JointIndex, W: Weight>(t: Token, job: &mut Job<'_, J, W>) {
-    macro_rules! concrete {
-        ($($j:ty, $w:ty;)*) => {$({
-            // An item inside a generic function is not generic itself: it is compiled
-            // once, here, whoever instantiates `run`.
-            #[inline(never)]
-            fn concrete(t: Token, job: &mut Job<'_, $j, $w>) {
-                run_concrete(t, job);
-            }
-            if let Some(mut concrete_job) = job.retype::<$j, $w>() {
-                concrete(t, &mut concrete_job);
-                let bounds = concrete_job.bounds;
-                job.bounds = bounds;
-                return;
-            }
-        })*};
+    if let Some(mut job16) = job.retype::<u16, f32>() {
+        native(t, &mut job16);
+        let bounds = job16.bounds;
+        job.bounds = bounds;
+    } else {
+        staged(t, job);
     }
-    concrete! {
-        u8, f32;
-        u8, Unorm8;
-        u8, Unorm16;
-        u16, f32;
-        u16, Unorm8;
-        u16, Unorm16;
+}
+
+/// The one non-generic instance: every backend's kernels are compiled here, once.
+#[inline(never)]
+fn native(t: Token, job: &mut Job<'_, u16, f32>) {
+    run_concrete(t, job);
+}
+
+/// Slot values staged at once for the types other than `u16` + `f32`: 12 KiB of stack
+/// (3 KiB on 32-bit targets). A piece holds `STAGE / slots` vertices (rounded down to a
+/// multiple of [`GROUP`]), so at every slot count the pieces are long enough that the
+/// kernel call each costs is noise beside its vertices.
+const STAGE: usize = if cfg!(target_pointer_width = "64") { 2048 } else { 512 };
+
+/// Elements between consecutive staged planes beyond a piece (176 bytes of joints, 352
+/// of weights): planes a power of two apart would share their offset within a 4 KiB page,
+/// and a load from one would wait on stores to another (ARCHITECTURE.md, "Memory layout
+/// sensitivity").
+const PAD: usize = 88;
+
+/// A job of `u8` joints or quantised weights, in pieces: each piece's joints widened to
+/// `u16` and its weights dequantised to `f32` (`q / MAX`, the contract's step 1,
+/// correctly rounded: the bits the kernel would compute) into stack arrays, then run
+/// through [`native`]. Every vertex is independent of the others, and the pieces start
+/// on multiples of [`GROUP`], so the pieces give the whole job's bits.
+fn staged<J: JointIndex, W: Weight>(t: Token, job: &mut Job<'_, J, W>) {
+    let mut joints = [0u16; STAGE + MAX_INFLUENCES * PAD];
+    let mut weights = [0.0f32; STAGE + MAX_INFLUENCES * PAD];
+    let (n, slots) = (job.len, job.slots.clamp(1, MAX_INFLUENCES));
+    // At least one group: STAGE / 8 is 64 (32-bit) or 256 vertices.
+    let piece = (STAGE / slots / GROUP * GROUP).max(GROUP);
+    let stride = piece + PAD;
+    let mut at = 0;
+    while at < n {
+        let end = n.min(at + piece);
+        let m = end - at;
+        let mut part = job.range(at, end);
+        let planes = joints.chunks_exact_mut(stride).zip(weights.chunks_exact_mut(stride));
+        for ((dj, dw), (sj, sw)) in planes.zip(part.joints.iter().zip(part.weights)).take(slots) {
+            for (d, j) in dj.iter_mut().zip(*sj) {
+                // `u8` and `u16` indices: every one fits.
+                *d = j.index() as u16;
+            }
+            dequantize(t, sw, &mut dw[..m]);
+        }
+        let plane = |k: usize| k * stride..k * stride + m;
+        let mut job16 = part.with_slot_planes(
+            core::array::from_fn(|k| if k < slots { &joints[plane(k)] } else { &[] }),
+            core::array::from_fn(|k| if k < slots { &weights[plane(k)] } else { &[] }),
+        );
+        native(t, &mut job16);
+        let bounds = job16.bounds;
+        job.merge_bounds(bounds);
+        at = end;
     }
-    // Not reached: `JointIndex` and `Weight` are sealed, and the six pairs above are all
-    // there are. (Falling back to `run_concrete` here would instantiate the kernels in
-    // the caller's crate again, which is what this function exists to avoid.)
-    debug_assert!(false, "a joint or weight type outside the sealed set");
+}
+
+/// Weights as `f32` into `out` with the backend's lanes.
+fn dequantize<W: Weight>(t: Token, w: &[W], out: &mut [f32]) {
+    match t {
+        Token::Scalar => Scalar.dequantize(w, out),
+        #[cfg(target_arch = "x86_64")]
+        Token::Sse2(t) => t.dequantize(w, out),
+        #[cfg(target_arch = "x86_64")]
+        Token::Avx2(t) => t.dequantize(w, out),
+        #[cfg(target_arch = "x86_64")]
+        Token::Avx512(t) => t.dequantize(w, out),
+        #[cfg(target_arch = "aarch64")]
+        Token::Neon(t) => t.dequantize(w, out),
+        #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+        Token::Simd128(t) => t.dequantize(w, out),
+        #[cfg(feature = "nightly")]
+        Token::Portable(t) => t.dequantize(w, out),
+    }
 }
 
 /// Runs a backend through its token.
@@ -779,8 +836,18 @@ impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
         for (d, s) in weights.iter_mut().zip(self.weights) {
             *d = bytemuck::try_cast_slice(s).ok()?;
         }
+        Some(self.with_slot_planes(joints, weights))
+    }
+
+    /// The same job (streams, palette, options, counts, box) with other joint and weight
+    /// planes, of the same length and slot count.
+    pub(crate) fn with_slot_planes<'s, J2: JointIndex, W2: Weight>(
+        &'s mut self,
+        joints: [&'s [J2]; MAX_INFLUENCES],
+        weights: [&'s [W2]; MAX_INFLUENCES],
+    ) -> Job<'s, J2, W2> {
         let [a, b, c] = &mut self.out_pos;
-        Some(Job {
+        Job {
             palette: self.palette,
             joints,
             weights,
@@ -798,6 +865,6 @@ impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
                 .as_mut()
                 .map(|[a, b, c, d]| [&mut **a, &mut **b, &mut **c, &mut **d]),
             bounds: self.bounds,
-        })
+        }
     }
 }

@@ -491,6 +491,15 @@ impl<S: Simd> Boxed<S> {
     }
 }
 
+/// Weights of any type as `f32` (step 1 of the contract) into `out` (as long as `w`),
+/// for the staged path of `dispatch`: `WeightRepr::dequantize`, which gives the
+/// contract's bits without a division, compiled here with the backend's instruction set
+/// (`S` only selects the instance: the loop vectorises to the entry point's width).
+#[inline(always)]
+pub(crate) fn dequantize<S: Simd, W: Weight>(_s: S, w: &[W], out: &mut [f32]) {
+    W::dequantize(w, out);
+}
+
 /// A block's weights of one slot as `f32` lanes (step 1 of the contract).
 #[inline(always)]
 fn weight_lanes<S: Simd, W: Weight>(s: S, w: &[W]) -> S::Wts {

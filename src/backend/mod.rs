@@ -49,6 +49,11 @@ pub(crate) trait Entry: Copy {
         self,
         job: &mut Job<'_, J, W>,
     );
+
+    /// Weights of any type as `f32` into `out` ([`crate::kernel::dequantize`]), with
+    /// this backend's lanes: what the staged path of `dispatch` converts quantised
+    /// weights with before it runs the `f32` kernels.
+    fn dequantize<W: Weight>(self, w: &[W], out: &mut [f32]);
 }
 
 /// Runs a job: a plain one through the instance for its slot count and streams (one
@@ -196,6 +201,12 @@ macro_rules! token_entry {
                 // SAFETY: as for `call`.
                 unsafe { entry_dq::<J, W, N, T>(self, job) }
             }
+
+            #[inline]
+            fn dequantize<W: $crate::streams::Weight>(self, w: &[W], out: &mut [f32]) {
+                // SAFETY: as for `call`.
+                unsafe { entry_dequantize::<W>(self, w, out) }
+            }
         }
         $crate::backend::token_entry!(@instances $token, $tail, #[target_feature(enable = $f)]);
     };
@@ -223,6 +234,11 @@ macro_rules! token_entry {
                 job: &mut $crate::job::Job<'_, J, W>,
             ) {
                 entry_dq::<J, W, N, T>(self, job);
+            }
+
+            #[inline]
+            fn dequantize<W: $crate::streams::Weight>(self, w: &[W], out: &mut [f32]) {
+                entry_dequantize::<W>(self, w, out);
             }
         }
         $crate::backend::token_entry!(@instances $token, $tail);
@@ -261,6 +277,12 @@ macro_rules! token_entry {
             job: &mut $crate::job::Job<'_, J, W>,
         ) {
             $crate::kernel::run_dq::<$token, J, W, N, T>(s, job, $tail);
+        }
+
+        /// Weights as `f32` with this backend's lanes ([`crate::kernel::dequantize`]).
+        $(#[$attr])?
+        fn entry_dequantize<W: $crate::streams::Weight>(s: $token, w: &[W], out: &mut [f32]) {
+            $crate::kernel::dequantize::<$token, W>(s, w, out);
         }
     };
 }

@@ -30,6 +30,11 @@ mod sealed {
         /// For quantised types the stored integer `q`; 0 for `f32`.
         fn quantum(self) -> i32;
 
+        /// Every weight of `w` as `f32` into `out` (as long as `w`): exactly
+        /// [`Weight::to_f32`](super::Weight::to_f32) of each, written so that it
+        /// vectorises without a division (see the quantised types' implementation).
+        fn dequantize(w: &[Self], out: &mut [f32]);
+
         /// Rescales one vertex's weights so they sum to one: exactly `MAX` for quantised
         /// types, within rounding for `f32`. An all-zero vertex becomes `[1, 0, …]`.
         /// Weights must already be finite and non-negative.
@@ -118,6 +123,13 @@ impl sealed::WeightRepr for f32 {
         0
     }
 
+    #[inline(always)]
+    fn dequantize(w: &[f32], out: &mut [f32]) {
+        for (o, &w) in out.iter_mut().zip(w) {
+            *o = w;
+        }
+    }
+
     fn normalize_vertex(ws: &mut [Self]) {
         let sum = ws.iter().fold(0.0f32, |s, &w| s + w);
         if sum > 0.0 && sum.is_finite() {
@@ -156,6 +168,19 @@ macro_rules! unorm_weight {
             #[inline(always)]
             fn quantum(self) -> i32 {
                 i32::from(self.0)
+            }
+
+            /// `q · (1/MAX)` in `f64`, rounded once to `f32`: the same bits as the
+            /// contract's correctly rounded `q / MAX` for every `q` (no `f32` midpoint
+            /// lies within the `f64` product's error of any `q / MAX`; the unit test
+            /// `f64_reciprocal_is_the_division` checks all 2^8 and 2^16 values), and a
+            /// multiply where the division would bind the staging loop.
+            #[inline(always)]
+            fn dequantize(w: &[Self], out: &mut [f32]) {
+                const RECIPROCAL: f64 = 1.0 / $max as f64;
+                for (o, w) in out.iter_mut().zip(w) {
+                    *o = (f64::from(w.0) * RECIPROCAL) as f32;
+                }
             }
 
             fn normalize_vertex(ws: &mut [Self]) {
@@ -305,5 +330,27 @@ mod tests {
         let mut g = [1.0f32, 3.0];
         f32::normalize_vertex(&mut g);
         assert_eq!(g, [0.25, 0.75]);
+    }
+
+    /// The staging path's division-free dequantisation gives the contract's bits
+    /// (`q as f32 / MAX`, correctly rounded) for every value of both types, and `f32`
+    /// weights pass through unchanged.
+    #[test]
+    fn f64_reciprocal_is_the_division() {
+        let u8s: std::vec::Vec<Unorm8> = (0..=u8::MAX).map(Unorm8).collect();
+        let u16s: std::vec::Vec<Unorm16> = (0..=u16::MAX).map(Unorm16).collect();
+        let mut out = std::vec![f32::NAN; u16s.len()];
+        Unorm8::dequantize(&u8s, &mut out);
+        for (q, o) in u8s.iter().zip(&out) {
+            assert_eq!(o.to_bits(), (f32::from(q.0) / 255.0).to_bits(), "Unorm8({})", q.0);
+        }
+        Unorm16::dequantize(&u16s, &mut out);
+        for (q, o) in u16s.iter().zip(&out) {
+            assert_eq!(o.to_bits(), (f32::from(q.0) / 65535.0).to_bits(), "Unorm16({})", q.0);
+            assert_eq!(o.to_bits(), q.to_f32().to_bits());
+        }
+        let f = [0.0f32, -0.0, 0.25, 1.0, f32::MIN_POSITIVE];
+        f32::dequantize(&f, &mut out);
+        assert!(f.iter().zip(&out).all(|(a, b)| a.to_bits() == b.to_bits()));
     }
 }
