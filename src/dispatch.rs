@@ -760,24 +760,52 @@ fn staged<J: JointIndex, W: Weight>(t: Token, job: &mut Job<'_, J, W>) {
         let end = n.min(at + piece);
         let m = end - at;
         let mut part = job.range(at, end);
-        let planes = joints.chunks_exact_mut(stride).zip(weights.chunks_exact_mut(stride));
-        for ((dj, dw), (sj, sw)) in planes.zip(part.joints.iter().zip(part.weights)).take(slots) {
-            for (d, j) in dj.iter_mut().zip(*sj) {
-                // `u8` and `u16` indices: every one fits.
-                *d = j.index() as u16;
-            }
-            dequantize(t, sw, &mut dw[..m]);
-        }
         let plane = |k: usize| k * stride..k * stride + m;
-        let mut job16 = part.with_slot_planes(
-            core::array::from_fn(|k| if k < slots { &joints[plane(k)] } else { &[] }),
-            core::array::from_fn(|k| if k < slots { &weights[plane(k)] } else { &[] }),
-        );
+        // A side already of the kernel's type (`u16` joints, `f32` weights) is passed
+        // through; only the other is converted.
+        let jp = match cast_planes::<J, u16>(part.joints) {
+            Some(p) => p,
+            None => {
+                for (d, s) in joints.chunks_exact_mut(stride).zip(part.joints).take(slots) {
+                    for (d, j) in d.iter_mut().zip(s) {
+                        // `u8` and `u16` indices: every one fits.
+                        *d = j.index() as u16;
+                    }
+                }
+                core::array::from_fn(|k| if k < slots { &joints[plane(k)] } else { &[] })
+            }
+        };
+        let wp = match cast_planes::<W, f32>(part.weights) {
+            Some(p) => p,
+            None => {
+                for (d, s) in weights.chunks_exact_mut(stride).zip(part.weights).take(slots) {
+                    dequantize(t, s, &mut d[..m]);
+                }
+                core::array::from_fn(|k| if k < slots { &weights[plane(k)] } else { &[] })
+            }
+        };
+        let mut job16 = part.with_slot_planes(jp, wp);
         native(t, &mut job16);
         let bounds = job16.bounds;
         job.merge_bounds(bounds);
         at = end;
     }
+}
+
+/// Slot planes of type `S` seen as planes of type `T`, if that is the type they have
+/// (`None` otherwise): the identity cast, which cannot fail then.
+fn cast_planes<S: bytemuck::Pod, T: bytemuck::Pod>(
+    p: [&[S]; MAX_INFLUENCES],
+) -> Option<[&[T]; MAX_INFLUENCES]> {
+    use core::any::TypeId;
+    if TypeId::of::<S>() != TypeId::of::<T>() {
+        return None;
+    }
+    let mut out: [&[T]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
+    for (d, s) in out.iter_mut().zip(p) {
+        *d = bytemuck::try_cast_slice(s).ok()?;
+    }
+    Some(out)
 }
 
 /// Weights as `f32` into `out` with the backend's lanes.
@@ -823,19 +851,7 @@ impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
     /// types it has (`None` otherwise). Lets the generic entry points hand a job to a
     /// non-generic function for its concrete types.
     pub(crate) fn retype<J2: JointIndex, W2: Weight>(&mut self) -> Option<Job<'_, J2, W2>> {
-        use core::any::TypeId;
-        if TypeId::of::<J>() != TypeId::of::<J2>() || TypeId::of::<W>() != TypeId::of::<W2>() {
-            return None;
-        }
-        // Same types, so each cast is the identity and cannot fail.
-        let mut joints: [&[J2]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
-        let mut weights: [&[W2]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
-        for (d, s) in joints.iter_mut().zip(self.joints) {
-            *d = bytemuck::try_cast_slice(s).ok()?;
-        }
-        for (d, s) in weights.iter_mut().zip(self.weights) {
-            *d = bytemuck::try_cast_slice(s).ok()?;
-        }
+        let (joints, weights) = (cast_planes(self.joints)?, cast_planes(self.weights)?);
         Some(self.with_slot_planes(joints, weights))
     }
 
