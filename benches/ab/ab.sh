@@ -24,6 +24,9 @@ if [ "$#" -gt 0 ] && [ "$1" != "--" ]; then rev=$1; shift; fi
 old=$root/target/ab-old
 rm -rf "$old" && mkdir -p "$old"
 git -C "$root" archive "$rev" | tar -x -C "$old"
+# `tar` keeps the commit's mtimes, and cargo decides by mtime whether a path dependency
+# changed: an older REV than the last run's would otherwise reuse the last run's build.
+find "$old" -type f -exec touch {} +
 sed -i 's/^name = "skinning"$/name = "skinning_old"/' "$old/Cargo.toml"
 echo "old: $(git -C "$root" rev-parse --short "$rev"); new: the working tree of $root"
 cargo build --release --quiet --manifest-path "$root/benches/ab/Cargo.toml" --target-dir "$root/target/ab"
