@@ -161,6 +161,16 @@ macro_rules! engine {
                         }
                         t.elapsed().as_secs_f64()
                     }
+                } else if std::env::var_os("AB_J8").is_some() {
+                    // u8 joints with f32 weights.
+                    let j: Vec<&[u8]> = d.j8.iter().map(|v| &v[..]).collect();
+                    let w: Vec<&[f32]> = d.wf.iter().map(|v| &v[..]).collect();
+                    let inf = Influences::new(&j, &w, 64, WeightSumPolicy::DEFAULT).unwrap();
+                    let t = std::time::Instant::now();
+                    for _ in 0..reps {
+                        b.skin(&rd.pal, &inf, &input, &mut output, SkinOptions::default()).unwrap();
+                    }
+                    t.elapsed().as_secs_f64()
                 } else {
                     let j: Vec<&[u16]> = d.j16.iter().map(|v| &v[..]).collect();
                     let w: Vec<&[f32]> = d.wf.iter().map(|v| &v[..]).collect();
