@@ -731,8 +731,8 @@ fn native(t: Token, job: &mut Job<'_, u16, f32>) {
     run_concrete(t, job);
 }
 
-/// Slot values staged at once for the types other than `u16` + `f32`: 12 KiB of stack
-/// (3 KiB on 32-bit targets). A piece holds `STAGE / slots` vertices (rounded down to a
+/// Slot values staged at once for the types other than `u16` + `f32`: with the padding
+/// ([`PAD`]) 16.5 KiB of stack (7.3 KiB on 32-bit targets). A piece holds `STAGE / slots` vertices (rounded down to a
 /// multiple of [`GROUP`]), so at every slot count the pieces are long enough that the
 /// kernel call each costs is noise beside its vertices.
 const STAGE: usize = if cfg!(target_pointer_width = "64") { 2048 } else { 512 };
