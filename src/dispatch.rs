@@ -707,12 +707,11 @@ pub(crate) fn run_one<J: JointIndex, W: Weight>(t: Token, mut job: Job<'_, J, W>
 
 /// Runs a backend on a job of any joint and weight type through the kernels of one
 /// type pair, `u16` joints and `f32` weights ([`native`]): such a job directly, any
-/// other in pieces of [`STAGE`] vertices whose joints are widened and weights
+/// other in pieces of `STAGE / slots` vertices whose joints are widened and weights
 /// dequantised into stack arrays first ([`staged`]).
 ///
 /// One type pair instead of six is a sixth of the kernel instances (the library's
-/// release build went from 77 to 15 s on the machine of ARCHITECTURE.md's
-/// "Instances"), and none of them is compiled outside this crate: the public entry
+/// release build went from 77 to 15 s, ARCHITECTURE.md's "Monomorphisation"), and none of them is compiled outside this crate: the public entry
 /// points are generic, but what they instantiate in a caller's crate is this function
 /// and the staging loop, not the kernels.
 fn run<J: JointIndex, W: Weight>(t: Token, job: &mut Job<'_, J, W>) {
@@ -732,9 +731,10 @@ fn native(t: Token, job: &mut Job<'_, u16, f32>) {
 }
 
 /// Slot values staged at once for the types other than `u16` + `f32`: with the padding
-/// ([`PAD`]) 16.5 KiB of stack (7.3 KiB on 32-bit targets). A piece holds `STAGE / slots` vertices (rounded down to a
-/// multiple of [`GROUP`]), so at every slot count the pieces are long enough that the
-/// kernel call each costs is noise beside its vertices.
+/// ([`PAD`]) 16.5 KiB of stack (7.3 KiB on 32-bit targets). A piece holds
+/// `STAGE / slots` vertices (rounded down to a multiple of [`GROUP`]), so at every slot
+/// count the pieces are long enough that the kernel call each costs is noise beside
+/// its vertices.
 const STAGE: usize = if cfg!(target_pointer_width = "64") { 2048 } else { 512 };
 
 /// Elements between consecutive staged planes beyond a piece (176 bytes of joints, 352
