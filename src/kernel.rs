@@ -14,9 +14,10 @@
 //! vertex plus one transform per stream, against `12·K` per stream when each influence
 //! transforms the vertex: the gap grows with every stream switched on.
 //!
-//! Blending happens per vertex with the matrix in registers (one 3×4 load and one
-//! broadcast weight per influence) and only the blended matrices are transposed, once
-//! per block. Gathering each of the 12 elements for L vertices instead costs 12 gathers
+//! Blending happens with the matrices in registers (one 3×4 load and one broadcast
+//! weight per influence) and only the blended matrices are transposed, once per block.
+//! A backend may interleave the vertices' blends slot by slot instead of vertex by
+//! vertex ([`Simd::blend`]): each vertex's sum keeps its slot order, so its bits. Gathering each of the 12 elements for L vertices instead costs 12 gathers
 //! per influence; see ARCHITECTURE.md for the measured alternatives.
 //!
 //! # The contract
@@ -546,28 +547,7 @@ fn lbs_blend<S: Simd, J: JointIndex, W: Weight, const K: usize>(
             |i| s.gather(&g, 0, i),
         )
     } else {
-        s.transpose(
-            #[inline(always)]
-            |i| {
-                let mut acc = s.mat_scale(s.gather(&g, 0, i), wb[0].as_ref()[i]);
-                // On wasm32 the one-lane backend keeps its slot loop a loop (a trip count
-                // the optimiser cannot see): unrolled, LLVM loads all `12·K` palette
-                // floats of the vertex first and V8 spills them (ARCHITECTURE.md,
-                // measured alternatives). The same slots in the same order: the bits
-                // do not change. Native targets unroll as before.
-                let kk = if cfg!(target_arch = "wasm32") && S::LANES == 1 && K > 1 {
-                    core::hint::black_box(K).min(K)
-                } else {
-                    K
-                };
-                // Slot order is the contract's summation order; `k` indexes two arrays.
-                #[allow(clippy::needless_range_loop)]
-                for k in 1..kk {
-                    acc = s.mat_add(acc, s.mat_scale(s.gather(&g, k, i), wb[k].as_ref()[i]));
-                }
-                acc
-            },
-        )
+        s.blend(&g, &wb)
     })
 }
 

@@ -21,6 +21,9 @@
 //! - A backend whose `gather` loads from the palette without a bounds check sets
 //!   `UNCHECKED_GATHER` and loads only at [`Gather::offset`], which [`Gather::new`] has
 //!   range-checked for it (and which does not compile for a backend without the flag).
+//! - `blend` computes, for every lane, exactly the per-vertex sum of
+//!   [`blend_vertices`] (`mat_scale` of slot 0, then `mat_add` of each further slot's
+//!   `mat_scale`, in slot order); it may interleave the lanes' operations in any order.
 //! - `transpose` calls `f(i)` once for every `i` in `0..LANES` and returns the
 //!   twelve matrix elements as lanes: element `e = 4·row + col` of vertex `i` in lane
 //!   `i` of result `e`. Shuffles move bits and change none.
@@ -141,9 +144,103 @@ pub(crate) trait Simd: Copy {
     ) -> Self::M {
         self.mat_load(g.matrix(k, i))
     }
+    /// A block's blended matrices in lane order: for each lane `i`,
+    /// `w[0][i]·K[j_0] + w[1][i]·K[j_1] + …` in slot order, element by element (the
+    /// contract's step 2), then transposed as [`Simd::transpose`] does. The default,
+    /// [`blend_vertices`], blends vertex by vertex; a backend may interleave the same
+    /// operations differently (slot by slot across the block, say), never reorder a
+    /// vertex's sum: the same operations on the same values give the same bits.
+    #[inline(always)]
+    fn blend<J: crate::streams::JointIndex, const K: usize>(
+        self,
+        g: &Gather<'_, Self, J, K>,
+        w: &[Self::Wts; K],
+    ) -> [Self::F; 12] {
+        blend_vertices(self, g, w)
+    }
     /// Builds `LANES` matrices with `f(0)`, …, `f(LANES − 1)` and transposes them into
     /// twelve lane vectors (see the module docs for the exact contract).
     fn transpose(self, f: impl FnMut(usize) -> Self::M) -> [Self::F; 12];
+}
+
+/// [`Simd::blend`] vertex by vertex: each vertex's matrix is blended in registers, then
+/// the block's matrices are transposed.
+#[inline(always)]
+pub(crate) fn blend_vertices<S: Simd, J: crate::streams::JointIndex, const K: usize>(
+    s: S,
+    g: &Gather<'_, S, J, K>,
+    w: &[S::Wts; K],
+) -> [S::F; 12] {
+    s.transpose(
+        #[inline(always)]
+        |i| {
+            let mut acc = s.mat_scale(s.gather(g, 0, i), w[0].as_ref()[i]);
+            // On wasm32 the one-lane backend keeps its slot loop a loop (a trip count
+            // the optimiser cannot see): unrolled, LLVM loads all `12·K` palette
+            // floats of the vertex first and V8 spills them (ARCHITECTURE.md,
+            // measured alternatives). The same slots in the same order: the bits
+            // do not change. Native targets unroll as before.
+            let kk = if cfg!(target_arch = "wasm32") && S::LANES == 1 && K > 1 {
+                core::hint::black_box(K).min(K)
+            } else {
+                K
+            };
+            // Slot order is the contract's summation order; `k` indexes two arrays.
+            #[allow(clippy::needless_range_loop)]
+            for k in 1..kk {
+                acc = s.mat_add(acc, s.mat_scale(s.gather(g, k, i), w[k].as_ref()[i]));
+            }
+            acc
+        },
+    )
+}
+
+/// [`Simd::blend`] slot by slot across the block, each vertex's matrix in registers as
+/// [`Simd::transpose`] takes it: slot 0's `LANES` scaled entries, then each further
+/// slot's added, so only one slot's joint and weight planes are in use at a time.
+/// `entry(k, i)` loads slot `k`'s entry for lane `i`; `L` is `S::LANES`. Per vertex the operations are
+/// [`blend_vertices`]'s, in the same order.
+#[inline(always)]
+pub(crate) fn blend_slots<S: Simd, const K: usize, const L: usize>(
+    s: S,
+    w: &[S::Wts; K],
+    entry: impl Fn(usize, usize) -> S::M,
+) -> [S::F; 12] {
+    // `L` is `S::LANES`, as an array length (a `[S::M; MAX_LANES]` with the spare
+    // lanes dead was not kept in registers in the largest instances).
+    const { assert!(L == S::LANES) };
+    let first = s.mat_scale(entry(0, 0), w[0].as_ref()[0]);
+    let mut acc = [first; L];
+    for (i, a) in acc.iter_mut().enumerate().skip(1) {
+        *a = s.mat_scale(entry(0, i), w[0].as_ref()[i]);
+    }
+    unrolled_slots::<K>(
+        #[inline(always)]
+        |k| {
+            for (i, a) in acc.iter_mut().enumerate() {
+                *a = s.mat_add(*a, s.mat_scale(entry(k, i), w[k].as_ref()[i]));
+            }
+        },
+    );
+    s.transpose(
+        #[inline(always)]
+        |i| acc[i],
+    )
+}
+
+/// `f(1)`, …, `f(K − 1)`, unrolled by hand: a slot of a whole block is more code than
+/// LLVM's full-unroll threshold, and as a loop its accumulators went through the stack.
+#[inline(always)]
+pub(crate) fn unrolled_slots<const K: usize>(mut f: impl FnMut(usize)) {
+    const { assert!(K <= crate::streams::MAX_INFLUENCES) };
+    macro_rules! slots {
+        ($($k:literal)*) => {$(
+            if $k < K {
+                f($k);
+            }
+        )*};
+    }
+    slots!(1 2 3 4 5 6 7);
 }
 
 /// A block's joints, ready to address the palette: for each of `K` slots the block's

@@ -64,6 +64,68 @@ fn dq_halves<J: JointIndex>(
     }
 }
 
+/// Slot `k`'s entries for vertices `i` and `i + 4` as the block arrangement holds them:
+/// vertex `i`'s rows 0–1, vertex `i + 4`'s rows 0–1, and `[row 2 of i | row 2 of i + 4]`.
+#[inline(always)]
+fn block_entries<J: JointIndex, const K: usize>(
+    _proof: Avx2,
+    g: &Gather<'_, Avx2, J, K>,
+    k: usize,
+    i: usize,
+) -> [__m256; 3] {
+    // SAFETY: `Gather` guarantees each offset addresses a whole 48-byte entry inside the
+    // palette (16-byte aligned: row 2 loads aligned); the token proves AVX.
+    unsafe {
+        let (lo, hi) = (super::opaque_entry_ptr(g, k, i), super::opaque_entry_ptr(g, k, i + 4));
+        let r2 = _mm256_insertf128_ps::<1>(
+            _mm256_castps128_ps256(_mm_load_ps(lo.add(8))),
+            _mm_load_ps(hi.add(8)),
+        );
+        [_mm256_loadu_ps(lo), _mm256_loadu_ps(hi), r2]
+    }
+}
+
+/// The weights of vertices `i` and `i + 4` as the block arrangement multiplies them:
+/// `w_i` in every lane, `w_{i+4}` in every lane, and `[w_i ×4 | w_{i+4} ×4]`.
+#[inline(always)]
+fn block_weights(_proof: Avx2, w: &[f32; 8], i: usize) -> [__m256; 3] {
+    // SAFETY: the token proves AVX.
+    unsafe {
+        let (lo, hi) = (_mm256_set1_ps(w[i]), _mm256_set1_ps(w[i + 4]));
+        [lo, hi, _mm256_blend_ps::<0xF0>(lo, hi)]
+    }
+}
+
+/// Eight vertices' rows 0–1 (`r01[i]`) and their rows 2 paired (`r2[i]` = `[row 2 of i |
+/// row 2 of i + 4]`) to twelve lane vectors, element `e` of vertex `i` in lane `i` of
+/// result `e`.
+#[inline(always)]
+fn transpose_paired(self_: Avx2, r01: [__m256; 8], r2: [__m256; 4]) -> [__m256; 12] {
+    // Rows 0–1: vertex i is [row0 | row1]; transposing vertices 0–3 and 4–7 in lane
+    // gives [row0 col c | row1 col c] per group; a permute joins the groups.
+    let a = transpose4x2(self_, r01[0], r01[1], r01[2], r01[3]);
+    let b = transpose4x2(self_, r01[4], r01[5], r01[6], r01[7]);
+    // Row 2: lane halves already hold vertex i and i + 4; one in-lane transpose.
+    let r2 = transpose4x2(self_, r2[0], r2[1], r2[2], r2[3]);
+    // SAFETY: the token proves AVX2.
+    unsafe {
+        [
+            _mm256_permute2f128_ps::<0x20>(a[0], b[0]),
+            _mm256_permute2f128_ps::<0x20>(a[1], b[1]),
+            _mm256_permute2f128_ps::<0x20>(a[2], b[2]),
+            _mm256_permute2f128_ps::<0x20>(a[3], b[3]),
+            _mm256_permute2f128_ps::<0x31>(a[0], b[0]),
+            _mm256_permute2f128_ps::<0x31>(a[1], b[1]),
+            _mm256_permute2f128_ps::<0x31>(a[2], b[2]),
+            _mm256_permute2f128_ps::<0x31>(a[3], b[3]),
+            r2[0],
+            r2[1],
+            r2[2],
+            r2[3],
+        ]
+    }
+}
+
 impl Simd for Avx2 {
     const LANES: usize = 8;
     type Wts = [f32; 8];
@@ -180,6 +242,43 @@ impl Simd for Avx2 {
         );
         [r[0], r[1], r[2], r[3], d[0], d[1], d[2], d[3]]
     }
+    // From four slots on, the block is blended slot by slot: the twelve accumulators
+    // are `[v0, …, v7, p0, …, p3]`, vertex `i`'s rows 0–1 in `v_i` and `[row 2 of i |
+    // row 2 of i + 4]` in `p_i` (the arrangement `transpose` pairs its inputs into),
+    // so only one slot's joint and weight planes are in use at a time. Vertex by
+    // vertex, the `2·K` plane pointers and `K` offsets of a vertex were all live at
+    // once and went through the stack (ARCHITECTURE.md, the bound table); with two or
+    // three slots vertex by vertex measured faster.
+    #[inline(always)]
+    fn blend<J: JointIndex, const K: usize>(
+        self,
+        g: &Gather<'_, Self, J, K>,
+        w: &[[f32; 8]; K],
+    ) -> [__m256; 12] {
+        if K < 4 {
+            return crate::lanes::blend_vertices(self, g, w);
+        }
+        let mut acc = [self.splat(0.0); 12];
+        for i in 0..4 {
+            let (e, wt) = (block_entries(self, g, 0, i), block_weights(self, &w[0], i));
+            acc[i] = self.mul(e[0], wt[0]);
+            acc[i + 4] = self.mul(e[1], wt[1]);
+            acc[8 + i] = self.mul(e[2], wt[2]);
+        }
+        crate::lanes::unrolled_slots::<K>(
+            #[inline(always)]
+            |k| {
+                for i in 0..4 {
+                    let (e, wt) = (block_entries(self, g, k, i), block_weights(self, &w[k], i));
+                    acc[i] = self.add(acc[i], self.mul(e[0], wt[0]));
+                    acc[i + 4] = self.add(acc[i + 4], self.mul(e[1], wt[1]));
+                    acc[8 + i] = self.add(acc[8 + i], self.mul(e[2], wt[2]));
+                }
+            },
+        );
+        let [v0, v1, v2, v3, v4, v5, v6, v7, p0, p1, p2, p3] = acc;
+        transpose_paired(self, [v0, v1, v2, v3, v4, v5, v6, v7], [p0, p1, p2, p3])
+    }
     #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> (__m256, __m128)) -> [__m256; 12] {
         // Vertices are blended in the order 0, 4, 1, 5, 2, 6, 3, 7 and each row 2 is
@@ -191,30 +290,6 @@ impl Simd for Avx2 {
         let (a1, a5, p1) = pair(self, f(1), f(5));
         let (a2, a6, p2) = pair(self, f(2), f(6));
         let (a3, a7, p3) = pair(self, f(3), f(7));
-        let r01 = [a0, a1, a2, a3, a4, a5, a6, a7];
-        let r2 = [p0, p1, p2, p3];
-        // Rows 0–1: vertex i is [row0 | row1]; transposing vertices 0–3 and 4–7 in lane
-        // gives [row0 col c | row1 col c] per group; a permute joins the groups.
-        let a = transpose4x2(self, r01[0], r01[1], r01[2], r01[3]);
-        let b = transpose4x2(self, r01[4], r01[5], r01[6], r01[7]);
-        // Row 2: lane halves already hold vertex i and i + 4; one in-lane transpose.
-        let r2 = transpose4x2(self, r2[0], r2[1], r2[2], r2[3]);
-        // SAFETY: the token proves AVX2.
-        unsafe {
-            [
-                _mm256_permute2f128_ps::<0x20>(a[0], b[0]),
-                _mm256_permute2f128_ps::<0x20>(a[1], b[1]),
-                _mm256_permute2f128_ps::<0x20>(a[2], b[2]),
-                _mm256_permute2f128_ps::<0x20>(a[3], b[3]),
-                _mm256_permute2f128_ps::<0x31>(a[0], b[0]),
-                _mm256_permute2f128_ps::<0x31>(a[1], b[1]),
-                _mm256_permute2f128_ps::<0x31>(a[2], b[2]),
-                _mm256_permute2f128_ps::<0x31>(a[3], b[3]),
-                r2[0],
-                r2[1],
-                r2[2],
-                r2[3],
-            ]
-        }
+        transpose_paired(self, [a0, a1, a2, a3, a4, a5, a6, a7], [p0, p1, p2, p3])
     }
 }

@@ -56,6 +56,20 @@ fn dq_blocks<J: JointIndex>(
     }
 }
 
+/// Slot `k`'s entry for lane `i`, for the slot-by-slot blend (its offset behind the
+/// barrier of [`super::opaque_entry_ptr`]).
+#[inline(always)]
+fn block_entry<J: JointIndex, const K: usize>(
+    _proof: Avx512,
+    g: &Gather<'_, Avx512, J, K>,
+    k: usize,
+    i: usize,
+) -> __m512 {
+    // SAFETY: `Gather` guarantees the offset addresses a whole 48-byte entry inside the
+    // palette; the mask reads exactly those 12 floats. The token proves AVX-512F.
+    unsafe { _mm512_maskz_loadu_ps(0x0fff, super::opaque_entry_ptr(g, k, i)) }
+}
+
 impl Simd for Avx512 {
     const LANES: usize = 16;
     type Wts = [f32; 16];
@@ -168,6 +182,26 @@ impl Simd for Avx512 {
             dq_blocks(self, g, 3, 4),
         );
         [r[0], r[1], r[2], r[3], d[0], d[1], d[2], d[3]]
+    }
+    // From six slots on, slot by slot across the block (sixteen accumulators, one
+    // `__m512` per vertex as `transpose` takes them): one slot's planes in use at a time.
+    // With four, vertex by vertex measured faster (ARCHITECTURE.md, measured
+    // alternatives); thirty-two registers spill less than AVX2's sixteen.
+    #[inline(always)]
+    fn blend<J: JointIndex, const K: usize>(
+        self,
+        g: &Gather<'_, Self, J, K>,
+        w: &[[f32; 16]; K],
+    ) -> [__m512; 12] {
+        if K < 6 {
+            return crate::lanes::blend_vertices(self, g, w);
+        }
+        crate::lanes::blend_slots::<Self, K, 16>(
+            self,
+            w,
+            #[inline(always)]
+            |k, i| block_entry(self, g, k, i),
+        )
     }
     #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> __m512) -> [__m512; 12] {

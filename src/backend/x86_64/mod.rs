@@ -46,16 +46,35 @@ pub(crate) fn entry_ptr<S: Simd, J: JointIndex, const K: usize, E: PaletteEntry>
     k: usize,
     i: usize,
 ) -> *const f32 {
+    if K == 1 { opaque_entry_ptr(g, k, i) } else { at(g, g.offset(k, i)) }
+}
+
+/// [`entry_ptr`] with the barrier whatever the slot count: for a blend that computes a
+/// whole slot's offsets together (`Simd::blend` slot by slot), where LLVM's SLP
+/// vectoriser would otherwise build them in vector registers at every slot count.
+#[inline(always)]
+pub(crate) fn opaque_entry_ptr<S: Simd, J: JointIndex, const K: usize, E: PaletteEntry>(
+    g: &Gather<'_, S, J, K, E>,
+    k: usize,
+    i: usize,
+) -> *const f32 {
     #[allow(unused_mut)]
     let mut offset = g.offset(k, i);
     #[cfg(not(miri))]
-    if K == 1 {
-        // SAFETY: an empty instruction sequence that reads and writes only `offset`'s
-        // register.
-        unsafe {
-            core::arch::asm!("/* {0} */", inout(reg) offset, options(pure, nomem, nostack, preserves_flags));
-        }
+    // SAFETY: an empty instruction sequence that reads and writes only `offset`'s
+    // register.
+    unsafe {
+        core::arch::asm!("/* {0} */", inout(reg) offset, options(pure, nomem, nostack, preserves_flags));
     }
+    at(g, offset)
+}
+
+/// The palette entry `offset` bytes in (a [`Gather::offset`]).
+#[inline(always)]
+fn at<S: Simd, J: JointIndex, const K: usize, E: PaletteEntry>(
+    g: &Gather<'_, S, J, K, E>,
+    offset: usize,
+) -> *const f32 {
     // SAFETY: `Gather` guarantees the offset addresses a whole entry inside the palette.
     unsafe { g.palette().as_ptr().cast::<u8>().add(offset).cast::<f32>() }
 }

@@ -34,6 +34,22 @@ fn dq_half<J: JointIndex>(g: &Gather<'_, Sse2, J, 1, DualQuat>, i: usize, half: 
     unsafe { _mm_load_ps(super::entry_ptr(g, 0, i).add(half)) }
 }
 
+/// Slot `k`'s entry for lane `i`, for the slot-by-slot blend (its offset behind the
+/// barrier of [`super::opaque_entry_ptr`]).
+#[inline(always)]
+fn block_entry<J: JointIndex, const K: usize>(
+    g: &Gather<'_, Sse2, J, K>,
+    k: usize,
+    i: usize,
+) -> [__m128; 3] {
+    // SAFETY: `Gather` guarantees the offset addresses a whole entry inside the palette;
+    // entries are 16-byte aligned, so each row load is aligned. SSE2 is the baseline.
+    unsafe {
+        let m = super::opaque_entry_ptr(g, k, i);
+        [_mm_load_ps(m), _mm_load_ps(m.add(4)), _mm_load_ps(m.add(8))]
+    }
+}
+
 impl Simd for Sse2 {
     const LANES: usize = 4;
     type Wts = [f32; 4];
@@ -141,6 +157,24 @@ impl Simd for Sse2 {
         let r = transpose4(dq_half(g, 0, 0), dq_half(g, 1, 0), dq_half(g, 2, 0), dq_half(g, 3, 0));
         let d = transpose4(dq_half(g, 0, 4), dq_half(g, 1, 4), dq_half(g, 2, 4), dq_half(g, 3, 4));
         [r[0], r[1], r[2], r[3], d[0], d[1], d[2], d[3]]
+    }
+    // From four slots on, slot by slot across the block (twelve accumulators, three rows
+    // per vertex as `transpose` takes them): one slot's planes in use at a time.
+    #[inline(always)]
+    fn blend<J: JointIndex, const K: usize>(
+        self,
+        g: &Gather<'_, Self, J, K>,
+        w: &[[f32; 4]; K],
+    ) -> [__m128; 12] {
+        if K < 4 {
+            return crate::lanes::blend_vertices(self, g, w);
+        }
+        crate::lanes::blend_slots::<Self, K, 4>(
+            self,
+            w,
+            #[inline(always)]
+            |k, i| block_entry(g, k, i),
+        )
     }
     #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> [__m128; 3]) -> [__m128; 12] {
