@@ -200,6 +200,7 @@ pub(crate) fn blend_vertices<S: Simd, J: crate::streams::JointIndex, const K: us
 /// slot's added, so only one slot's joint and weight planes are in use at a time.
 /// `entry(k, i)` loads slot `k`'s entry for lane `i`; `L` is `S::LANES`. Per vertex the operations are
 /// [`blend_vertices`]'s, in the same order.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 #[inline(always)]
 pub(crate) fn blend_slots<S: Simd, const K: usize, const L: usize>(
     s: S,
@@ -230,6 +231,7 @@ pub(crate) fn blend_slots<S: Simd, const K: usize, const L: usize>(
 
 /// `f(1)`, …, `f(K − 1)`, unrolled by hand: a slot of a whole block is more code than
 /// LLVM's full-unroll threshold, and as a loop its accumulators went through the stack.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 #[inline(always)]
 pub(crate) fn unrolled_slots<const K: usize>(mut f: impl FnMut(usize)) {
     const { assert!(K <= crate::streams::MAX_INFLUENCES) };
