@@ -23,6 +23,7 @@ struct Data {
     j8: Vec<Vec<u8>>,
     wf: Vec<Vec<f32>>,
     wq: Vec<Vec<u16>>,
+    wdq: Vec<Vec<f32>>,
     /// AB_VB: a packed interleaved vertex buffer both revisions skin into instead.
     vb: Vec<u8>,
 }
@@ -88,7 +89,10 @@ fn data(n: usize, k: usize, aligned: bool, seed: u64) -> Data {
         }
         wq[0][i] = (65535 - s).max(0) as u16;
     }
-    Data { n, pal, buf, stride, j16, j8, wf, wq, vb: vec![0; n * 24] }
+    // The quantised weights as the contract dequantises them (`q / 65535`, one correctly
+    // rounded f32 division): `AB_PAIR`'s u16 + f32 side, which gives the same bits.
+    let wdq = wq.iter().map(|v| v.iter().map(|&q| f32::from(q) / 65535.0).collect()).collect();
+    Data { n, pal, buf, stride, j16, j8, wf, wq, wdq, vb: vec![0; n * 24] }
 }
 
 macro_rules! engine {
@@ -173,7 +177,8 @@ macro_rules! engine {
                     t.elapsed().as_secs_f64()
                 } else {
                     let j: Vec<&[u16]> = d.j16.iter().map(|v| &v[..]).collect();
-                    let w: Vec<&[f32]> = d.wf.iter().map(|v| &v[..]).collect();
+                    let wsrc = if std::env::var_os("AB_PAIR").is_some() { &d.wdq } else { &d.wf };
+                    let w: Vec<&[f32]> = wsrc.iter().map(|v| &v[..]).collect();
                     let inf = Influences::new(&j, &w, 64, WeightSumPolicy::DEFAULT).unwrap();
                     if std::env::var_os("AB_VB").is_some() {
                         // A packed vertex buffer (P or P+N) instead of the output planes.
@@ -226,6 +231,9 @@ fn main() {
     let aligned = a[5] == "aligned";
     let streams: Vec<bool> = a[6].split(',').map(|s| s == "pn").collect();
     let q = a.get(7).map(|s| s == "q").unwrap_or(false);
+    // AB_PAIR=1 with `q`: old runs u16 joints + f32 weights (the dequantised u16n ones),
+    // new runs u8 joints + u16n weights: the two type pairs side by side, same bits.
+    let q_old = q && std::env::var_os("AB_PAIR").is_none();
     println!(
         "n={n} rounds={rounds} layout={} weights={}",
         a[5],
@@ -244,7 +252,7 @@ fn main() {
                 new::run(bnew, &rn, &mut d, nrm, q, 1);
                 let a1: Vec<u32> = d.buf[6 * d.stride..].iter().map(|f| f.to_bits()).collect();
                 let v1 = d.vb.clone();
-                old::run(bold, &ro, &mut d, nrm, q, 1);
+                old::run(bold, &ro, &mut d, nrm, q_old, 1);
                 let a2: Vec<u32> = d.buf[6 * d.stride..].iter().map(|f| f.to_bits()).collect();
                 assert!(a1 == a2 && v1 == d.vb, "outputs differ {bn} K={k}");
                 // reps for ~2 ms
@@ -256,7 +264,7 @@ fn main() {
                         let t = if which {
                             new::run(bnew, &rn, d, nrm, q, reps)
                         } else {
-                            old::run(bold, &ro, d, nrm, q, reps)
+                            old::run(bold, &ro, d, nrm, q_old, reps)
                         };
                         (n * reps) as f64 / t / 1e6
                     };
