@@ -35,8 +35,8 @@
 //! This module is safe code: it never uses `unsafe`. Palette entries are read through
 //! [`Gather`]: the portable default indexes the palette with a bounds check per
 //! influence; backends that load unchecked (`Simd::UNCHECKED_GATHER`) range-check each
-//! slot's block once instead (joint ranges were validated up front, so neither check
-//! ever fails).
+//! slot's block once instead, or the whole block once (`Simd::ONE_RANGE_CHECK`; joint
+//! ranges were validated up front, so no check ever fails).
 
 use crate::bounds::Aabb;
 use crate::compact::GROUP;

@@ -129,9 +129,14 @@ pub(crate) trait Simd: Copy {
     fn mat_add(self, a: Self::M, b: Self::M) -> Self::M;
     /// Whether this backend overrides [`Simd::gather`] with an unchecked load. Only
     /// then does [`Gather::new`] range-check each slot's block (once per slot and
-    /// block) and hand out [`Gather::offset`], which does not compile otherwise; the
+    /// block, or once per block: [`Simd::ONE_RANGE_CHECK`]) and hand out [`Gather::offset`], which does not compile otherwise; the
     /// default `gather` indexes the palette with a bounds check and needs neither.
     const UNCHECKED_GATHER: bool = false;
+    /// With `UNCHECKED_GATHER`: whether [`Gather::new`] range-checks a block's slots with
+    /// one maximum over all of them (one compare and select for the block) instead of
+    /// one per slot. Either is sound; which is faster depends on the backend
+    /// (ARCHITECTURE.md, measured alternatives).
+    const ONE_RANGE_CHECK: bool = false;
     /// Slot `k`'s palette matrix for lane `i` of a block, in registers. The default is
     /// a bounds-checked index; backends may override it with an unchecked load at
     /// [`Gather::offset`], which [`Gather`]'s invariant makes sound.
@@ -248,12 +253,13 @@ pub(crate) fn unrolled_slots<const K: usize>(mut f: impl FnMut(usize)) {
 /// A block's joints, ready to address the palette: for each of `K` slots the block's
 /// `LANES` joint indices. When `S::UNCHECKED_GATHER`, **every index is guaranteed to lie
 /// inside `palette`**: the fields are private and [`Gather::new`] checks each slot's
-/// block against the palette (one vectorised maximum per slot), so the guarantee holds
+/// block against the palette (one vectorised maximum per slot, or one over all slots),
+/// so the guarantee holds
 /// for every value of this type and backends rely on it to load without a bounds check.
 ///
 /// Joints were validated against the palette before the kernel runs, so the check
-/// always passes. Were it ever to fail (a validation bug), that slot reads joint 0 in
-/// every lane instead: the output is then wrong but every load stays in bounds. The
+/// always passes. Were it ever to fail (a validation bug), that slot (with one check
+/// per block, every slot) reads joint 0 in every lane instead: the output is then wrong but every load stays in bounds. The
 /// scalar reference indexes with a bounds check and would panic on the same data, so
 /// the fuzz target, which compares every backend with it, would report such a bug.
 ///
@@ -280,14 +286,25 @@ impl<'p, S: Simd, J: crate::streams::JointIndex, const K: usize, E: PaletteEntry
     pub(crate) fn new(palette: &'p [E], joints: &[&'p [J]; K]) -> Option<Self> {
         let last = palette.len().checked_sub(1)?;
         let mut checked: [&'p [J]; K] = [&[]; K];
-        for (c, j) in checked.iter_mut().zip(joints) {
-            let j = &j[..S::LANES];
-            *c = if !S::UNCHECKED_GATHER || j.iter().fold(0, |m, j| m.max(j.index())) <= last {
-                j
-            } else {
-                // 32 zero bytes: at least `LANES` joints of either type.
-                &bytemuck::cast_slice::<u16, J>(&ZEROS)[..S::LANES]
-            };
+        // 32 zero bytes: at least `LANES` joints of either type.
+        let zeros = &bytemuck::cast_slice::<u16, J>(&ZEROS)[..S::LANES];
+        let block_max = |j: &[J]| j.iter().fold(0, |m, j| m.max(j.index()));
+        if S::UNCHECKED_GATHER && S::ONE_RANGE_CHECK {
+            // One maximum over every slot's block: one check, and all slots read joint 0
+            // should it fail.
+            let mut max = 0;
+            for (c, j) in checked.iter_mut().zip(joints) {
+                *c = &j[..S::LANES];
+                max = max.max(block_max(c));
+            }
+            if max > last {
+                checked = [zeros; K];
+            }
+        } else {
+            for (c, j) in checked.iter_mut().zip(joints) {
+                let j = &j[..S::LANES];
+                *c = if !S::UNCHECKED_GATHER || block_max(j) <= last { j } else { zeros };
+            }
         }
         Some(Self { palette, joints: checked, _s: core::marker::PhantomData })
     }
@@ -371,5 +388,28 @@ mod tests {
         let joints: [&[u8]; 1] = [&[3, 3, 0, 4]];
         let g = Gather::<Sse2, u8, 1>::new(&pal, &joints).unwrap();
         assert_eq!(core::array::from_fn::<_, 4, _>(|i| g.offset(0, i)), [0; 4]);
+    }
+
+    /// AVX2 checks a block's slots with one maximum (`ONE_RANGE_CHECK`): in range, every
+    /// offset is its joint's; one joint past the palette in any slot sends every slot
+    /// of the block to joint 0.
+    #[cfg(all(target_arch = "x86_64", feature = "std"))]
+    #[test]
+    fn one_range_check_covers_every_slot_of_the_block() {
+        use crate::backend::x86_64::Avx2;
+        if Avx2::new().is_none() {
+            return;
+        }
+        let pal = palette();
+        let ok: [&[u16]; 2] = [&[0, 1, 2, 3, 3, 2, 1, 0], &[3, 3, 3, 3, 0, 0, 0, 1]];
+        let g = Gather::<Avx2, u16, 2>::new(&pal, &ok).unwrap();
+        let slot =
+            |g: &Gather<'_, Avx2, u16, 2>, k| core::array::from_fn::<_, 8, _>(|i| g.offset(k, i));
+        assert_eq!(slot(&g, 0), [0, 1, 2, 3, 3, 2, 1, 0].map(|j| j * 48));
+        assert_eq!(slot(&g, 1), [3, 3, 3, 3, 0, 0, 0, 1].map(|j| j * 48));
+        let bad: [&[u16]; 2] = [&[0, 1, 2, 3, 3, 2, 1, 0], &[3, 3, 3, 3, 0, 0, 4, 1]];
+        let g = Gather::<Avx2, u16, 2>::new(&pal, &bad).unwrap();
+        assert_eq!(slot(&g, 0), [0; 8]);
+        assert_eq!(slot(&g, 1), [0; 8]);
     }
 }

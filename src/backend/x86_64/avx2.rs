@@ -197,6 +197,8 @@ impl Simd for Avx2 {
         unsafe { (_mm256_loadu_ps(r[0].as_ptr()), _mm_load_ps(r[2].as_ptr())) }
     }
     const UNCHECKED_GATHER: bool = true;
+    // One range check per block: 1.05–1.20× at K = 4 and 8 (ARCHITECTURE.md).
+    const ONE_RANGE_CHECK: bool = true;
     #[inline(always)]
     fn gather<J: JointIndex, const K: usize>(
         self,
