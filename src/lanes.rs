@@ -234,6 +234,25 @@ pub(crate) fn blend_slots<S: Simd, const K: usize, const L: usize>(
     )
 }
 
+/// [`Simd::blend`] slot by slot ([`blend_slots`]) from `from` slots on, vertex by vertex
+/// ([`blend_vertices`]) below: where each backend's measurements put the crossover.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+#[inline(always)]
+pub(crate) fn blend_slots_from<
+    S: Simd,
+    J: crate::streams::JointIndex,
+    const K: usize,
+    const L: usize,
+>(
+    s: S,
+    g: &Gather<'_, S, J, K>,
+    w: &[S::Wts; K],
+    from: usize,
+    entry: impl Fn(usize, usize) -> S::M,
+) -> [S::F; 12] {
+    if K < from { blend_vertices(s, g, w) } else { blend_slots::<S, K, L>(s, w, entry) }
+}
+
 /// `f(1)`, …, `f(K − 1)`, unrolled by hand: a slot of a whole block is more code than
 /// LLVM's full-unroll threshold, and as a loop its accumulators went through the stack.
 #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]

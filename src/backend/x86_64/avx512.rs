@@ -56,18 +56,21 @@ fn dq_blocks<J: JointIndex>(
     }
 }
 
-/// Slot `k`'s entry for lane `i`, for the slot-by-slot blend (its offset behind the
-/// barrier of [`super::opaque_entry_ptr`]).
+/// Slot `k`'s palette entry for lane `i`, its offset behind the barrier of
+/// [`super::opaque_entry_ptr`] when `opaque` (the slot-by-slot blend) or as
+/// [`super::entry_ptr`] gives it.
 #[inline(always)]
-fn block_entry<J: JointIndex, const K: usize>(
+fn palette_entry<J: JointIndex, const K: usize>(
     _proof: Avx512,
     g: &Gather<'_, Avx512, J, K>,
     k: usize,
     i: usize,
+    opaque: bool,
 ) -> __m512 {
+    let m = if opaque { super::opaque_entry_ptr(g, k, i) } else { super::entry_ptr(g, k, i) };
     // SAFETY: `Gather` guarantees the offset addresses a whole 48-byte entry inside the
     // palette; the mask reads exactly those 12 floats. The token proves AVX-512F.
-    unsafe { _mm512_maskz_loadu_ps(0x0fff, super::opaque_entry_ptr(g, k, i)) }
+    unsafe { _mm512_maskz_loadu_ps(0x0fff, m) }
 }
 
 impl Simd for Avx512 {
@@ -147,9 +150,7 @@ impl Simd for Avx512 {
         k: usize,
         i: usize,
     ) -> __m512 {
-        // SAFETY: `Gather` guarantees the offset addresses a whole 48-byte entry inside
-        // the palette; the mask reads exactly those 12 floats. The token proves AVX-512F.
-        unsafe { _mm512_maskz_loadu_ps(0x0fff, super::entry_ptr(g, k, i)) }
+        palette_entry(self, g, k, i, false)
     }
     #[inline(always)]
     fn mat_scale(self, m: __m512, w: f32) -> __m512 {
@@ -193,14 +194,13 @@ impl Simd for Avx512 {
         g: &Gather<'_, Self, J, K>,
         w: &[[f32; 16]; K],
     ) -> [__m512; 12] {
-        if K < 6 {
-            return crate::lanes::blend_vertices(self, g, w);
-        }
-        crate::lanes::blend_slots::<Self, K, 16>(
+        crate::lanes::blend_slots_from::<Self, J, K, 16>(
             self,
+            g,
             w,
+            6,
             #[inline(always)]
-            |k, i| block_entry(self, g, k, i),
+            |k, i| palette_entry(self, g, k, i, true),
         )
     }
     #[inline(always)]

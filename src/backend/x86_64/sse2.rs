@@ -34,20 +34,20 @@ fn dq_half<J: JointIndex>(g: &Gather<'_, Sse2, J, 1, DualQuat>, i: usize, half: 
     unsafe { _mm_load_ps(super::entry_ptr(g, 0, i).add(half)) }
 }
 
-/// Slot `k`'s entry for lane `i`, for the slot-by-slot blend (its offset behind the
-/// barrier of [`super::opaque_entry_ptr`]).
+/// Slot `k`'s palette entry for lane `i`, its offset behind the barrier of
+/// [`super::opaque_entry_ptr`] when `opaque` (the slot-by-slot blend) or as
+/// [`super::entry_ptr`] gives it.
 #[inline(always)]
-fn block_entry<J: JointIndex, const K: usize>(
+fn palette_entry<J: JointIndex, const K: usize>(
     g: &Gather<'_, Sse2, J, K>,
     k: usize,
     i: usize,
+    opaque: bool,
 ) -> [__m128; 3] {
+    let m = if opaque { super::opaque_entry_ptr(g, k, i) } else { super::entry_ptr(g, k, i) };
     // SAFETY: `Gather` guarantees the offset addresses a whole entry inside the palette;
     // entries are 16-byte aligned, so each row load is aligned. SSE2 is the baseline.
-    unsafe {
-        let m = super::opaque_entry_ptr(g, k, i);
-        [_mm_load_ps(m), _mm_load_ps(m.add(4)), _mm_load_ps(m.add(8))]
-    }
+    unsafe { [_mm_load_ps(m), _mm_load_ps(m.add(4)), _mm_load_ps(m.add(8))] }
 }
 
 impl Simd for Sse2 {
@@ -132,12 +132,7 @@ impl Simd for Sse2 {
         k: usize,
         i: usize,
     ) -> [__m128; 3] {
-        // SAFETY: `Gather` guarantees the offset addresses a whole entry inside the
-        // palette; entries are 16-byte aligned, so each row load is aligned.
-        unsafe {
-            let m = super::entry_ptr(g, k, i);
-            [_mm_load_ps(m), _mm_load_ps(m.add(4)), _mm_load_ps(m.add(8))]
-        }
+        palette_entry(g, k, i, false)
     }
     #[inline(always)]
     fn mat_scale(self, m: [__m128; 3], w: f32) -> [__m128; 3] {
@@ -166,14 +161,13 @@ impl Simd for Sse2 {
         g: &Gather<'_, Self, J, K>,
         w: &[[f32; 4]; K],
     ) -> [__m128; 12] {
-        if K < 4 {
-            return crate::lanes::blend_vertices(self, g, w);
-        }
-        crate::lanes::blend_slots::<Self, K, 4>(
+        crate::lanes::blend_slots_from::<Self, J, K, 4>(
             self,
+            g,
             w,
+            4,
             #[inline(always)]
-            |k, i| block_entry(g, k, i),
+            |k, i| palette_entry(g, k, i, true),
         )
     }
     #[inline(always)]
