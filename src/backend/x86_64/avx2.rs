@@ -1,6 +1,8 @@
 //! AVX2: 8 lanes. The blended matrix is rows 0–1 in one `__m256` and row 2 in a
 //! `__m128` (12 floats, no padding); a block's eight matrices are transposed with
-//! in-lane 4×4 unpacks and one cross-lane permute per output.
+//! in-lane 4×4 unpacks and one cross-lane permute per output. From four slots on the
+//! block is blended slot by slot, rows 2 of vertices `i` and `i + 4` sharing a register
+//! (`Simd::blend`), and its joints are range-checked once for all slots.
 
 use core::arch::x86_64::*;
 
@@ -100,13 +102,13 @@ fn block_weights(_proof: Avx2, w: &[f32; 8], i: usize) -> [__m256; 3] {
 /// row 2 of i + 4]`) to twelve lane vectors, element `e` of vertex `i` in lane `i` of
 /// result `e`.
 #[inline(always)]
-fn transpose_paired(self_: Avx2, r01: [__m256; 8], r2: [__m256; 4]) -> [__m256; 12] {
+fn transpose_paired(proof: Avx2, r01: [__m256; 8], r2: [__m256; 4]) -> [__m256; 12] {
     // Rows 0–1: vertex i is [row0 | row1]; transposing vertices 0–3 and 4–7 in lane
     // gives [row0 col c | row1 col c] per group; a permute joins the groups.
-    let a = transpose4x2(self_, r01[0], r01[1], r01[2], r01[3]);
-    let b = transpose4x2(self_, r01[4], r01[5], r01[6], r01[7]);
+    let a = transpose4x2(proof, r01[0], r01[1], r01[2], r01[3]);
+    let b = transpose4x2(proof, r01[4], r01[5], r01[6], r01[7]);
     // Row 2: lane halves already hold vertex i and i + 4; one in-lane transpose.
-    let r2 = transpose4x2(self_, r2[0], r2[1], r2[2], r2[3]);
+    let r2 = transpose4x2(proof, r2[0], r2[1], r2[2], r2[3]);
     // SAFETY: the token proves AVX2.
     unsafe {
         [
@@ -197,7 +199,7 @@ impl Simd for Avx2 {
         unsafe { (_mm256_loadu_ps(r[0].as_ptr()), _mm_load_ps(r[2].as_ptr())) }
     }
     const UNCHECKED_GATHER: bool = true;
-    // One range check per block: 1.05–1.20× at K = 4 and 8 (ARCHITECTURE.md).
+    // One range check per block: 1.08–1.18× at K = 4 and 8 (ARCHITECTURE.md).
     const ONE_RANGE_CHECK: bool = true;
     #[inline(always)]
     fn gather<J: JointIndex, const K: usize>(

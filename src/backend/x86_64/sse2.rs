@@ -1,5 +1,6 @@
 //! SSE2: 4 lanes. The blended matrix is three `__m128` rows; a block's four matrices
-//! are transposed row by row with the classic 4×4 unpack transpose.
+//! are transposed row by row with the classic 4×4 unpack transpose. From four slots on
+//! the block is blended slot by slot (`Simd::blend`).
 
 use core::arch::x86_64::*;
 
