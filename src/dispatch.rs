@@ -711,9 +711,10 @@ pub(crate) fn run_one<J: JointIndex, W: Weight>(t: Token, mut job: Job<'_, J, W>
 /// dequantised into stack arrays first ([`staged`]).
 ///
 /// One type pair instead of six is a sixth of the kernel instances (the library's
-/// release build went from 77 to 15 s, ARCHITECTURE.md's "Monomorphisation"), and none of them is compiled outside this crate: the public entry
-/// points are generic, but what they instantiate in a caller's crate is this function
-/// and the staging loop, not the kernels.
+/// release build went from 77 to 15 s, ARCHITECTURE.md's "Monomorphisation"), and none
+/// of them is compiled outside this crate: the public entry points are generic, but
+/// what they instantiate in a caller's crate is this function and the staging loop, not
+/// the kernels.
 fn run<J: JointIndex, W: Weight>(t: Token, job: &mut Job<'_, J, W>) {
     if let Some(mut job16) = job.retype::<u16, f32>() {
         native(t, &mut job16);

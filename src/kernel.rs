@@ -17,8 +17,9 @@
 //! Blending happens with the matrices in registers (one 3×4 load and one broadcast
 //! weight per influence) and only the blended matrices are transposed, once per block.
 //! A backend may interleave the vertices' blends slot by slot instead of vertex by
-//! vertex ([`Simd::blend`]): each vertex's sum keeps its slot order, so its bits. Gathering each of the 12 elements for L vertices instead costs 12 gathers
-//! per influence; see ARCHITECTURE.md for the measured alternatives.
+//! vertex ([`Simd::blend`]): each vertex's sum keeps its slot order, so its bits.
+//! Gathering each of the 12 elements for L vertices instead costs 12 gathers per
+//! influence; see ARCHITECTURE.md for the measured alternatives.
 //!
 //! # The contract
 //! The arithmetic this module implements, and every backend therefore follows, is stated

@@ -129,8 +129,9 @@ pub(crate) trait Simd: Copy {
     fn mat_add(self, a: Self::M, b: Self::M) -> Self::M;
     /// Whether this backend overrides [`Simd::gather`] with an unchecked load. Only
     /// then does [`Gather::new`] range-check each slot's block (once per slot and
-    /// block, or once per block: [`Simd::ONE_RANGE_CHECK`]) and hand out [`Gather::offset`], which does not compile otherwise; the
-    /// default `gather` indexes the palette with a bounds check and needs neither.
+    /// block, or once per block: [`Simd::ONE_RANGE_CHECK`]) and hand out
+    /// [`Gather::offset`], which does not compile otherwise; the default `gather`
+    /// indexes the palette with a bounds check and needs neither.
     const UNCHECKED_GATHER: bool = false;
     /// With `UNCHECKED_GATHER`: whether [`Gather::new`] range-checks a block's slots with
     /// one maximum over all of them (one compare and select for the block) instead of
@@ -203,8 +204,8 @@ pub(crate) fn blend_vertices<S: Simd, J: crate::streams::JointIndex, const K: us
 /// [`Simd::blend`] slot by slot across the block, each vertex's matrix in registers as
 /// [`Simd::transpose`] takes it: slot 0's `LANES` scaled entries, then each further
 /// slot's added, so only one slot's joint and weight planes are in use at a time.
-/// `entry(k, i)` loads slot `k`'s entry for lane `i`; `L` is `S::LANES`. Per vertex the operations are
-/// [`blend_vertices`]'s, in the same order.
+/// `entry(k, i)` loads slot `k`'s entry for lane `i`; `L` is `S::LANES`. Per vertex the
+/// operations are [`blend_vertices`]'s, in the same order.
 #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 #[inline(always)]
 pub(crate) fn blend_slots<S: Simd, const K: usize, const L: usize>(
@@ -273,12 +274,13 @@ pub(crate) fn unrolled_slots<const K: usize>(mut f: impl FnMut(usize)) {
 /// `LANES` joint indices. When `S::UNCHECKED_GATHER`, **every index is guaranteed to lie
 /// inside `palette`**: the fields are private and [`Gather::new`] checks each slot's
 /// block against the palette (one vectorised maximum per slot, or one over all slots),
-/// so the guarantee holds
-/// for every value of this type and backends rely on it to load without a bounds check.
+/// so the guarantee holds for every value of this type and backends rely on it to load
+/// without a bounds check.
 ///
 /// Joints were validated against the palette before the kernel runs, so the check
 /// always passes. Were it ever to fail (a validation bug), that slot (with one check
-/// per block, every slot) reads joint 0 in every lane instead: the output is then wrong but every load stays in bounds. The
+/// per block, every slot) reads joint 0 in every lane instead: the output is then
+/// wrong but every load stays in bounds. The
 /// scalar reference indexes with a bounds check and would panic on the same data, so
 /// the fuzz target, which compares every backend with it, would report such a bug.
 ///

@@ -252,7 +252,9 @@ impl Simd for Avx2 {
     // so only one slot's joint and weight planes are in use at a time. Vertex by
     // vertex, the `2·K` plane pointers and `K` offsets of a vertex were all live at
     // once and went through the stack (ARCHITECTURE.md, the bound table); with two or
-    // three slots vertex by vertex measured faster.
+    // three slots vertex by vertex measured faster. (Folding the loads, broadcasts and
+    // multiplies of a pair into one helper returning the products cost 2–4 instructions
+    // per vertex in callgrind, K=4 and 8: LLVM scheduled it worse.)
     #[inline(always)]
     fn blend<J: JointIndex, const K: usize>(
         self,
