@@ -312,6 +312,10 @@ fn lbs_blocks<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, 
     let (pj, pw) = (p.joints, p.weights);
     let joints: [&[J]; K] = core::array::from_fn(|k| &pj[k][..end]);
     let weights: [&[W]; K] = core::array::from_fn(|k| &pw[k][..end]);
+    #[cfg(target_arch = "wasm32")]
+    if K > 1 {
+        return wasm_slot_loop::<S, J, W, K, N, T>(s, palette, p, &joints, &weights, at, end, opt);
+    }
     // Every closure the block loop runs is `#[inline(always)]`: a closure is a function
     // of its own, compiled without the entry point's target features unless inlined
     // into it, and then every lane operation in it would be an out-of-line call.
@@ -326,6 +330,80 @@ fn lbs_blocks<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, 
             if let Some(c) = lbs_blend::<S, J, W, K>(s, palette, &j, &w) {
                 transform::<S, N, T>(s, &c, io, opt);
             }
+        },
+    );
+}
+
+/// wasm32's blocks with `K > 1` (scalar and simd128): each vertex's slots after the
+/// first in a loop whose trip count and plane pointers the optimiser cannot see (the
+/// joint and weight plane arrays behind `black_box`, read from the stack per slot), so
+/// one slot's palette entry is live at a time and no plane pointer is an induction
+/// variable. Unrolled, LLVM loads all `K` palette entries of a vertex before the first
+/// multiply and keeps `2·K` plane pointers as induction variables, and V8 spills both
+/// (a `black_box(K)` trip count alone was still unrolled, with early exits); the range
+/// check of [`Gather`] is an indexed load here, which V8 does better than a block-wide
+/// maximum (ARCHITECTURE.md, measured alternatives). Two slots are written out (a loop
+/// of one trip measured no faster). The same slots in the same order, the same
+/// operations per vertex: the contract's bits.
+#[cfg(target_arch = "wasm32")]
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn wasm_slot_loop<
+    S: Simd,
+    J: JointIndex,
+    W: Weight,
+    const K: usize,
+    const N: bool,
+    const T: bool,
+>(
+    s: S,
+    palette: &[JointMatrix],
+    p: &mut Planes<'_, J, W>,
+    joints: &[&[J]],
+    weights: &[&[W]],
+    at: usize,
+    end: usize,
+    opt: Opt,
+) {
+    let (joints, weights) = core::hint::black_box((joints, weights));
+    #[inline(always)]
+    fn slot<S: Simd, J: JointIndex, W: Weight>(
+        s: S,
+        palette: &[JointMatrix],
+        j: &[J],
+        w: &[W],
+        v: usize,
+    ) -> S::M {
+        let w = w[v];
+        let w = if W::QUANTUM_MAX == 0 {
+            w.to_f32()
+        } else {
+            w.quantum() as f32 / W::QUANTUM_MAX as f32
+        };
+        s.mat_scale(s.mat_load(&palette[j[v].index()]), w)
+    }
+    blocks::<S, J, W, N, T>(
+        p,
+        at,
+        end,
+        #[inline(always)]
+        |r, io| {
+            let c = s.transpose(
+                #[inline(always)]
+                |i| {
+                    let v = r.start + i;
+                    let mut acc = slot(s, palette, joints[0], weights[0], v);
+                    if K == 2 {
+                        acc = s.mat_add(acc, slot(s, palette, joints[1], weights[1], v));
+                    } else {
+                        for (j, w) in joints[1..].iter().zip(&weights[1..]) {
+                            acc = s.mat_add(acc, slot(s, palette, j, w, v));
+                        }
+                    }
+                    acc
+                },
+            );
+            transform::<S, N, T>(s, &c, io, opt);
         },
     );
 }

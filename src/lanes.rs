@@ -181,19 +181,9 @@ pub(crate) fn blend_vertices<S: Simd, J: crate::streams::JointIndex, const K: us
         #[inline(always)]
         |i| {
             let mut acc = s.mat_scale(s.gather(g, 0, i), w[0].as_ref()[i]);
-            // On wasm32 the one-lane backend keeps its slot loop a loop (a trip count
-            // the optimiser cannot see): unrolled, LLVM loads all `12·K` palette
-            // floats of the vertex first and V8 spills them (ARCHITECTURE.md,
-            // measured alternatives). The same slots in the same order: the bits
-            // do not change. Native targets unroll as before.
-            let kk = if cfg!(target_arch = "wasm32") && S::LANES == 1 && K > 1 {
-                core::hint::black_box(K).min(K)
-            } else {
-                K
-            };
             // Slot order is the contract's summation order; `k` indexes two arrays.
             #[allow(clippy::needless_range_loop)]
-            for k in 1..kk {
+            for k in 1..K {
                 acc = s.mat_add(acc, s.mat_scale(s.gather(g, k, i), w[k].as_ref()[i]));
             }
             acc
