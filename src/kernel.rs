@@ -43,7 +43,7 @@ use crate::bounds::Aabb;
 use crate::compact::GROUP;
 use crate::job::Job;
 use crate::lanes::{Gather, MAX_LANES, Simd};
-use crate::palette::{DualQuat, JointMatrix};
+use crate::palette::{DualQuat, JointMatrix, PaletteRef};
 use crate::streams::{JointIndex, MAX_INFLUENCES, Weight};
 
 /// The most slots a compacted job may have to run in one kernel call that switches slot
@@ -138,7 +138,11 @@ pub(crate) fn run<
 ) {
     let n = job.len;
     let full = n - n % S::LANES;
-    let (palette, opt) = (job.palette.matrices(), Opt::of(job));
+    // An LBS palette, matched once: `select` never sends a DQS job here. (Taken as
+    // `matrices()`, the empty slice of the other variant was a select that LLVM sank
+    // into the block loop on wasm32, where V8 ran it at every vertex.)
+    let PaletteRef::Matrices(palette) = job.palette else { return };
+    let opt = Opt::of(job);
     let mut boxed = Boxed::new(s, opt);
     scanned(
         s,
@@ -210,7 +214,9 @@ pub(crate) fn run_compact<S: Simd, J: JointIndex, W: Weight, const N: bool, cons
 ) {
     let n = job.len;
     let full = n - n % S::LANES;
-    let (palette, opt, slots) = (job.palette.matrices(), Opt::of(job), job.slots);
+    // Matched once, as in `run`.
+    let PaletteRef::Matrices(palette) = job.palette else { return };
+    let (opt, slots) = (Opt::of(job), job.slots);
     let counts = job.counts.take();
     let count = Count { counts, n, slots };
     let mut boxed = Boxed::new(s, opt);
@@ -262,7 +268,9 @@ pub(crate) fn run_dq<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: 
 ) {
     let n = job.len;
     let full = n - n % S::LANES;
-    let (palette, opt, slots) = (job.palette.dual_quats(), Opt::of(job), job.slots);
+    // Matched once, as in `run` (`select` sends only DQS jobs here).
+    let PaletteRef::DualQuats(palette) = job.palette else { return };
+    let (opt, slots) = (Opt::of(job), job.slots);
     let counts = job.counts.take();
     let count = Count { counts, n, slots };
     let mut boxed = Boxed::new(s, opt);

@@ -195,23 +195,6 @@ mod sealed {
                 PaletteRef::DualQuats(p) => p.len(),
             }
         }
-
-        /// The matrices of an LBS palette (empty for a DQS one: the kernel then writes
-        /// nothing, and `select` never sends a DQS job there).
-        pub(crate) fn matrices(self) -> &'a [JointMatrix] {
-            match self {
-                PaletteRef::Matrices(p) => p,
-                PaletteRef::DualQuats(_) => &[],
-            }
-        }
-
-        /// The dual quaternions of a DQS palette (empty for an LBS one).
-        pub(crate) fn dual_quats(self) -> &'a [DualQuat] {
-            match self {
-                PaletteRef::DualQuats(p) => p,
-                PaletteRef::Matrices(_) => &[],
-            }
-        }
     }
 }
 
