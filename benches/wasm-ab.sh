@@ -35,8 +35,9 @@ for _ in $(seq "$runs"); do
         # Columns of the report: configuration, engine, rate, range, × naive_glam, ...
         # Node has been seen to crash on exit after a full report has printed: what
         # printed is kept (a run that printed nothing adds no ratio).
-        { ("${pin[@]}" node --no-warnings "$root/.ci/wasm-runner.mjs" "$out/$b.wasm" \
-            --rounds "$rounds" 2>/dev/null) 2>/dev/null || true; } |
+        # (An inner shell reports the crash to its stderr, which goes nowhere.)
+        bash -c '"$@"; exit 0' _ "${pin[@]}" node --no-warnings "$root/.ci/wasm-runner.mjs" \
+            "$out/$b.wasm" --rounds "$rounds" 2>/dev/null |
             awk -F'|' -v b="$b" '$3 ~ /^ scalar $/ && $6 !~ /–/ {
                 gsub(/^ +| +$/, "", $2); gsub(/ /, "", $6); print $2 "\t" b "\t" $6 }'
     done
