@@ -382,13 +382,8 @@ fn wasm_slot_loop<
         w: &[W],
         v: usize,
     ) -> S::M {
-        let w = w[v];
-        let w = if W::QUANTUM_MAX == 0 {
-            w.to_f32()
-        } else {
-            w.quantum() as f32 / W::QUANTUM_MAX as f32
-        };
-        s.mat_scale(s.mat_load(&palette[j[v].index()]), w)
+        // One weight: `to_f32` is the contract's step 1 (`weight_lanes` vectorises it).
+        s.mat_scale(s.mat_load(&palette[j[v].index()]), w[v].to_f32())
     }
     blocks::<S, J, W, N, T>(
         p,
