@@ -15,7 +15,7 @@ use crate::backend::x86_64;
 use crate::bounds::Aabb;
 use crate::compact::{CompactInfluences, GROUP};
 use crate::error::{Error, Stream, check_len};
-use crate::job::Job;
+use crate::job::{Job, Records};
 use crate::palette::{PaletteEntry, PaletteRef};
 use crate::streams::{
     AnyInfluences, Influences, InfluencesVisitor, JointIndex, MAX_INFLUENCES, Vec3Planes,
@@ -527,9 +527,30 @@ pub(crate) fn job<'a, J: JointIndex, W: Weight>(
     output: &'a mut SkinOutput<'_>,
     options: SkinOptions,
 ) -> Result<Job<'a, J, W>, Error> {
+    job_to(palette, influences, input, Dest::Planes(output), options)
+}
+
+/// Where a [`Job`] writes: output planes, or records (interleaved vertices, whose
+/// buffers the caller has checked) with the streams they hold and whether a box is
+/// wanted.
+pub(crate) enum Dest<'a, 'o> {
+    Planes(&'a mut SkinOutput<'o>),
+    Records { records: Records<'a>, normals: bool, tangents: bool, bounds: bool },
+}
+
+/// [`job`] for either destination.
+pub(crate) fn job_to<'a, J: JointIndex, W: Weight>(
+    palette: PaletteRef<'a>,
+    influences: &Influences<'a, J, W>,
+    input: &SkinInput<'a>,
+    dest: Dest<'a, '_>,
+    options: SkinOptions,
+) -> Result<Job<'a, J, W>, Error> {
     let n = influences.len();
     check_len(Stream::Positions, n, input.positions.len())?;
-    check_len(Stream::OutPositions, n, output.positions.len())?;
+    if let Dest::Planes(o) = &dest {
+        check_len(Stream::OutPositions, n, o.positions.len())?;
+    }
     // A given input stream is checked even when its output is off: a wrong length is a
     // bug in the caller's data either way.
     if let Some(i) = &input.normals {
@@ -538,19 +559,25 @@ pub(crate) fn job<'a, J: JointIndex, W: Weight>(
     if let Some(i) = &input.tangents {
         check_len(Stream::Tangents, n, i.len())?;
     }
-    let nrm = match (&output.normals, &input.normals) {
+    let (out_n, out_t) = match &dest {
+        Dest::Planes(o) => {
+            (o.normals.as_ref().map(|o| o.len()), o.tangents.as_ref().map(|o| o.len()))
+        }
+        Dest::Records { normals, tangents, .. } => (normals.then_some(n), tangents.then_some(n)),
+    };
+    let nrm = match (out_n, &input.normals) {
         (None, _) => None,
         (Some(_), None) => return Err(Error::MissingInput { stream: Stream::Normals }),
-        (Some(o), Some(i)) => {
-            check_len(Stream::OutNormals, n, o.len())?;
+        (Some(len), Some(i)) => {
+            check_len(Stream::OutNormals, n, len)?;
             Some(i.planes())
         }
     };
-    let tan = match (&output.tangents, &input.tangents) {
+    let tan = match (out_t, &input.tangents) {
         (None, _) => None,
         (Some(_), None) => return Err(Error::MissingInput { stream: Stream::Tangents }),
-        (Some(o), Some(i)) => {
-            check_len(Stream::OutTangents, n, o.len())?;
+        (Some(len), Some(i)) => {
+            check_len(Stream::OutTangents, n, len)?;
             let [x, y, z] = i.xyz().planes();
             Some([x, y, z, i.w()])
         }
@@ -564,7 +591,18 @@ pub(crate) fn job<'a, J: JointIndex, W: Weight>(
     let mut weights: [&[W]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
     joints[..influences.slots()].copy_from_slice(influences.joint_planes());
     weights[..influences.slots()].copy_from_slice(influences.weight_planes());
-    let SkinOutput { positions, normals, tangents, bounds } = output;
+    let (out_pos, out_nrm, out_tan, bounds, records) = match dest {
+        Dest::Planes(SkinOutput { positions, normals, tangents, bounds }) => (
+            positions.planes_mut(),
+            normals.as_mut().map(|o| o.planes_mut()),
+            tangents.as_mut().map(|o| o.planes_mut()),
+            bounds.is_some(),
+            None,
+        ),
+        Dest::Records { records, bounds, .. } => {
+            ([&mut [][..], &mut [], &mut []], None, None, bounds, Some(records))
+        }
+    };
     Ok(Job {
         palette,
         joints,
@@ -576,10 +614,11 @@ pub(crate) fn job<'a, J: JointIndex, W: Weight>(
         pos: input.positions.planes(),
         nrm,
         tan,
-        out_pos: positions.planes_mut(),
-        out_nrm: normals.as_mut().map(|o| o.planes_mut()),
-        out_tan: tangents.as_mut().map(|o| o.planes_mut()),
-        bounds: bounds.is_some().then_some(Aabb::EMPTY),
+        out_pos,
+        out_nrm,
+        out_tan,
+        bounds: bounds.then_some(Aabb::EMPTY),
+        records,
     })
 }
 
@@ -864,6 +903,7 @@ impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
         weights: [&'s [W2]; MAX_INFLUENCES],
     ) -> Job<'s, J2, W2> {
         let [a, b, c] = &mut self.out_pos;
+        let len = self.len;
         Job {
             palette: self.palette,
             joints,
@@ -882,6 +922,7 @@ impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
                 .as_mut()
                 .map(|[a, b, c, d]| [&mut **a, &mut **b, &mut **c, &mut **d]),
             bounds: self.bounds,
+            records: self.records.as_mut().map(|r| r.range(0, len)),
         }
     }
 }

@@ -33,6 +33,118 @@ pub(crate) struct Job<'a, J, W> {
     /// The box of the positions written so far, when asked for (`None`: not computed).
     /// Every run merges the box of its vertices into it (see [`crate::bounds`]).
     pub bounds: Option<Aabb>,
+    /// Interleaved output (vertex buffers, glam values): when set, the kernel writes each
+    /// block's vertices as records from its registers and the `out_*` planes are empty.
+    pub records: Option<Records<'a>>,
+}
+
+/// Which of a block's output columns one record run holds, in memory order: positions
+/// (3 floats), normals (3), tangents (4, w last), contiguous within each vertex.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Columns {
+    Pos,
+    Nrm,
+    Tan,
+    PosNrm,
+    NrmTan,
+    PosNrmTan,
+    /// Positions, then tangents, without normals between.
+    PosTan,
+}
+
+impl Columns {
+    /// Floats per vertex.
+    pub(crate) const fn floats(self) -> usize {
+        match self {
+            Columns::Pos | Columns::Nrm => 3,
+            Columns::Tan => 4,
+            Columns::PosNrm => 6,
+            Columns::NrmTan | Columns::PosTan => 7,
+            Columns::PosNrmTan => 10,
+        }
+    }
+
+    /// The attribute they start with: 0 positions, 1 normals, 2 tangents (the index of
+    /// their segment in [`Records::segments`]).
+    pub(crate) const fn lead(self) -> usize {
+        match self {
+            Columns::Pos | Columns::PosNrm | Columns::PosTan | Columns::PosNrmTan => 0,
+            Columns::Nrm | Columns::NrmTan => 1,
+            Columns::Tan => 2,
+        }
+    }
+
+    /// These columns followed directly by `next`'s, if that is a kind of its own.
+    pub(crate) const fn then(self, next: Columns) -> Option<Columns> {
+        match (self, next) {
+            (Columns::Pos, Columns::Nrm) => Some(Columns::PosNrm),
+            (Columns::Pos, Columns::Tan) => Some(Columns::PosTan),
+            (Columns::Nrm, Columns::Tan) => Some(Columns::NrmTan),
+            (Columns::PosNrm, Columns::Tan) => Some(Columns::PosNrmTan),
+            _ => None,
+        }
+    }
+}
+
+/// One run of contiguous attributes in a record: its columns, the destination buffer
+/// (an index into [`Records::bufs`]) and its byte offset within each vertex's record.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Segment {
+    pub columns: Columns,
+    pub buf: usize,
+    pub offset: usize,
+}
+
+/// Interleaved destinations: vertex `v`'s record in buffer `b` starts at byte
+/// `v · strides[b]` (each buffer at least `len · strides[b]` bytes; unused buffers are
+/// empty), and each [`Segment`] fits in its record (validated: `offset + 4 · floats ≤
+/// stride`). Bytes no segment covers are never written.
+pub(crate) struct Records<'a> {
+    pub bufs: [&'a mut [u8]; 3],
+    pub strides: [usize; 3],
+    /// The segment each attribute leads (index [`Columns::lead`]): positions' first,
+    /// then one led by normals, one by tangents. Segments never overlap.
+    pub segments: [Option<Segment>; 3],
+    /// Tangent w when the tangents run through the normals instance
+    /// ([`crate::backend::select`]); empty otherwise.
+    pub tw: &'a [f32],
+}
+
+impl<'a> Records<'a> {
+    /// Vertices `from..to` (`from ≤ to ≤ len`), reborrowed.
+    pub(crate) fn range(&mut self, from: usize, to: usize) -> Records<'_> {
+        let [a, b, c] = &mut self.bufs;
+        let st = self.strides;
+        fn cut(p: &mut [u8], s: usize, from: usize, to: usize) -> &mut [u8] {
+            if p.is_empty() { p } else { &mut p[from * s..to * s] }
+        }
+        Records {
+            bufs: [cut(a, st[0], from, to), cut(b, st[1], from, to), cut(c, st[2], from, to)],
+            strides: st,
+            segments: self.segments,
+            tw: if self.tw.is_empty() { self.tw } else { &self.tw[from..to] },
+        }
+    }
+
+    /// The records cut in two at vertex `mid`.
+    #[cfg_attr(not(feature = "rayon"), allow(dead_code))]
+    pub(crate) fn split_at(self, mid: usize) -> (Records<'a>, Records<'a>) {
+        let st = self.strides;
+        let mut i = 0;
+        let mut second: [&'a mut [u8]; 3] = [&mut [], &mut [], &mut []];
+        let first = self.bufs.map(|p| {
+            let (x, y) = if p.is_empty() { (p, &mut [][..]) } else { p.split_at_mut(mid * st[i]) };
+            second[i] = y;
+            i += 1;
+            x
+        });
+        let (t0, t1) = if self.tw.is_empty() { (self.tw, self.tw) } else { self.tw.split_at(mid) };
+        let segments = self.segments;
+        (
+            Records { bufs: first, strides: st, segments, tw: t0 },
+            Records { bufs: second, strides: st, segments, tw: t1 },
+        )
+    }
 }
 
 impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
@@ -61,7 +173,12 @@ impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
             pos: self.pos.map(cut(from, to)),
             nrm: self.nrm.map(|p| p.map(cut(from, to))),
             tan: self.tan.map(|p| p.map(cut(from, to))),
-            out_pos: [&mut a[from..to], &mut b[from..to], &mut c[from..to]],
+            // Empty with records output.
+            out_pos: if a.is_empty() {
+                [&mut [], &mut [], &mut []]
+            } else {
+                [&mut a[from..to], &mut b[from..to], &mut c[from..to]]
+            },
             out_nrm: self
                 .out_nrm
                 .as_mut()
@@ -70,6 +187,7 @@ impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
                 [&mut a[from..to], &mut b[from..to], &mut c[from..to], &mut d[from..to]]
             }),
             bounds: self.bounds.map(|_| Aabb::EMPTY),
+            records: self.records.as_mut().map(|r| r.range(from, to)),
         }
     }
 
@@ -112,6 +230,7 @@ impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
         let (ot0, ot1) = pair(self.out_tan.map(|p| cut_mut(p, mid)));
         let (palette, slots, renormalize) = (self.palette, self.slots, self.renormalize);
         let bounds = self.bounds.map(|_| Aabb::EMPTY);
+        let (r0, r1) = pair(self.records.map(|r| r.split_at(mid)));
         let first = Job {
             palette,
             joints: j0,
@@ -127,6 +246,7 @@ impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
             out_nrm: on0,
             out_tan: ot0,
             bounds,
+            records: r0,
         };
         let second = Job {
             palette,
@@ -143,6 +263,7 @@ impl<'a, J: JointIndex, W: Weight> Job<'a, J, W> {
             out_nrm: on1,
             out_tan: ot1,
             bounds,
+            records: r1,
         };
         (first, second)
     }

@@ -25,6 +25,13 @@
 //! The arithmetic this module implements, and every backend therefore follows, is stated
 //! once, in [`crate::contract`].
 //!
+//! Outputs: planes, or with records output ([`crate::job::Records`]: vertex buffers,
+//! glam values) the same results stored by each block as whole vertex records from its
+//! registers ([`Simd::put_records`], `emit`): the records instance of each kernel
+//! (`R`), so the planar instances keep their code. The box of a records job is tracked
+//! per lane from the positions in registers, block by block, instead of by a pass over
+//! output planes: the same vertices in the same lane order, so the same box.
+//!
 //! Tails: the last `n mod LANES` vertices run through the one-lane (scalar) instance of
 //! this same kernel for the same slot count and streams. That is the contract's
 //! arithmetic in the contract's order, so the tail's bits are the block's bits (the
@@ -41,7 +48,7 @@
 
 use crate::bounds::Aabb;
 use crate::compact::GROUP;
-use crate::job::Job;
+use crate::job::{Columns, Job, Segment};
 use crate::lanes::{Gather, MAX_LANES, Simd};
 use crate::palette::{DualQuat, JointMatrix, PaletteRef};
 use crate::streams::{JointIndex, MAX_INFLUENCES, Weight};
@@ -73,7 +80,20 @@ struct Io<'s, 'a> {
     out_pos: [&'s mut [f32]; 3],
     out_nrm: [&'s mut [f32]; 3],
     out_tan: [&'s mut [f32]; 4],
-    _a: core::marker::PhantomData<&'a ()>,
+    /// With records output: the job's records and the block's first vertex.
+    rec: Option<(&'s mut Rec<'a>, usize)>,
+}
+
+/// A job's records as the block loop writes them ([`crate::job::Records`]), and with the
+/// box on, its per-lane accumulators: the minima of x, y, z, then the maxima, updated
+/// block by block from the positions in registers (the planar path scans its output
+/// planes instead; the lanes see the same vertices in the same order, so the same box).
+struct Rec<'s> {
+    bufs: [&'s mut [u8]; 3],
+    strides: [usize; 3],
+    segments: [Option<Segment>; 3],
+    tw: &'s [f32],
+    acc: Option<[[f32; MAX_LANES]; 6]>,
 }
 
 /// Every plane of a job re-sliced to exactly its length `n` (validated lengths, so this
@@ -87,11 +107,14 @@ struct Planes<'s, J, W> {
     out_pos: [&'s mut [f32]; 3],
     out_nrm: [&'s mut [f32]; 3],
     out_tan: [&'s mut [f32]; 4],
+    rec: Option<Rec<'s>>,
 }
 
 impl<'s, J, W> Planes<'s, J, W> {
+    /// With records output (`R`) the output planes stay empty and the records are cut to
+    /// `n` vertices instead.
     #[inline(always)]
-    fn new(job: &'s mut Job<'_, J, W>) -> Self {
+    fn new<const R: bool>(job: &'s mut Job<'_, J, W>, opt: Opt) -> Self {
         let n = job.len;
         let slots = job.slots;
         let mut joints: [&[J]; MAX_INFLUENCES] = [&[]; MAX_INFLUENCES];
@@ -100,14 +123,34 @@ impl<'s, J, W> Planes<'s, J, W> {
             joints[k] = &job.joints[k][..n];
             weights[k] = &job.weights[k][..n];
         }
-        let [opx, opy, opz] = job.out_pos.each_mut().map(|p| &mut p[..n]);
-        let out_nrm: [&mut [f32]; 3] = match &mut job.out_nrm {
-            Some([a, b, c]) => [&mut a[..n], &mut b[..n], &mut c[..n]],
-            None => [&mut [], &mut [], &mut []],
-        };
-        let out_tan: [&mut [f32]; 4] = match &mut job.out_tan {
-            Some([a, b, c, d]) => [&mut a[..n], &mut b[..n], &mut c[..n], &mut d[..n]],
-            None => [&mut [], &mut [], &mut [], &mut []],
+        let (out_pos, out_nrm, out_tan, rec) = if R {
+            let rec = job.records.as_mut().map(|r| Rec {
+                bufs: r.bufs.each_mut().map(|b| &mut **b),
+                strides: r.strides,
+                segments: r.segments,
+                tw: r.tw,
+                acc: opt.bounds.then_some({
+                    let (lo, hi) = ([f32::INFINITY; MAX_LANES], [f32::NEG_INFINITY; MAX_LANES]);
+                    [lo, lo, lo, hi, hi, hi]
+                }),
+            });
+            (
+                [&mut [][..], &mut [], &mut []],
+                [&mut [][..], &mut [], &mut []],
+                [&mut [][..], &mut [], &mut [], &mut []],
+                rec,
+            )
+        } else {
+            let [opx, opy, opz] = job.out_pos.each_mut().map(|p| &mut p[..n]);
+            let out_nrm: [&mut [f32]; 3] = match &mut job.out_nrm {
+                Some([a, b, c]) => [&mut a[..n], &mut b[..n], &mut c[..n]],
+                None => [&mut [], &mut [], &mut []],
+            };
+            let out_tan: [&mut [f32]; 4] = match &mut job.out_tan {
+                Some([a, b, c, d]) => [&mut a[..n], &mut b[..n], &mut c[..n], &mut d[..n]],
+                None => [&mut [], &mut [], &mut [], &mut []],
+            };
+            ([opx, opy, opz], out_nrm, out_tan, None)
         };
         Planes {
             joints,
@@ -115,10 +158,18 @@ impl<'s, J, W> Planes<'s, J, W> {
             pos: job.pos.map(|p| &p[..n]),
             nrm: job.nrm.map_or([&[][..]; 3], |p| p.map(|p| &p[..n])),
             tan: job.tan.map_or([&[][..]; 4], |p| p.map(|p| &p[..n])),
-            out_pos: [opx, opy, opz],
+            out_pos,
             out_nrm,
             out_tan,
+            rec,
         }
+    }
+
+    /// The box of the records' lanes, when the box is on (records output only).
+    #[inline(always)]
+    fn records_box(&self, lanes: usize) -> Option<Aabb> {
+        let acc = self.rec.as_ref()?.acc.as_ref()?;
+        Some(reduce_lanes(acc, lanes))
     }
 }
 
@@ -131,6 +182,7 @@ pub(crate) fn run<
     const K: usize,
     const N: bool,
     const T: bool,
+    const R: bool,
 >(
     s: S,
     job: &mut Job<'_, J, W>,
@@ -143,16 +195,19 @@ pub(crate) fn run<
     // into the block loop on wasm32, where V8 ran it at every vertex.)
     let PaletteRef::Matrices(palette) = job.palette else { return };
     let opt = Opt::of(job);
-    let mut boxed = Boxed::new(s, opt);
+    let mut boxed = Boxed::new(s, opt, R);
+    let mut p = Planes::new::<R>(job, opt);
     scanned(
         s,
         &mut boxed,
-        &mut Planes::new(job),
+        &mut p,
         0,
         full,
         #[inline(always)]
-        |p, at, stop| lbs_blocks::<S, J, W, K, N, T>(s, palette, p, at, stop, opt),
+        |p, at, stop| lbs_blocks::<S, J, W, K, N, T, R>(s, palette, p, at, stop, opt),
     );
+    let rb = p.records_box(S::LANES);
+    job.merge_bounds(rb);
     finish(s, job, &boxed, full, None, tail);
 }
 
@@ -207,7 +262,14 @@ fn finish<S: Simd, J: JointIndex, W: Weight>(
 /// partial last block goes to `tail` as a plain job with its group's count. The same
 /// groups as [`select`]'s stretches, so the same slots per vertex and the same bits.
 #[inline(always)]
-pub(crate) fn run_compact<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: bool>(
+pub(crate) fn run_compact<
+    S: Simd,
+    J: JointIndex,
+    W: Weight,
+    const N: bool,
+    const T: bool,
+    const R: bool,
+>(
     s: S,
     job: &mut Job<'_, J, W>,
     tail: impl FnOnce(&mut Job<'_, J, W>),
@@ -219,9 +281,9 @@ pub(crate) fn run_compact<S: Simd, J: JointIndex, W: Weight, const N: bool, cons
     let (opt, slots) = (Opt::of(job), job.slots);
     let counts = job.counts.take();
     let count = Count { counts, n, slots };
-    let mut boxed = Boxed::new(s, opt);
+    let mut boxed = Boxed::new(s, opt, R);
     {
-        let p = &mut Planes::new(job);
+        let p = &mut Planes::new::<R>(job, opt);
         let (mut at, mut c) = (0, count.at(0));
         while at < full {
             // A plain job is one run; a compacted one a run per stretch of consecutive
@@ -242,14 +304,18 @@ pub(crate) fn run_compact<S: Simd, J: JointIndex, W: Weight, const N: bool, cons
                 end,
                 #[inline(always)]
                 |p, at, stop| match c {
-                    1 => lbs_blocks::<S, J, W, 1, N, T>(s, palette, p, at, stop, opt),
-                    2 => lbs_blocks::<S, J, W, 2, N, T>(s, palette, p, at, stop, opt),
-                    3 => lbs_blocks::<S, J, W, 3, N, T>(s, palette, p, at, stop, opt),
-                    _ => lbs_blocks::<S, J, W, COMPACT_SLOTS, N, T>(s, palette, p, at, stop, opt),
+                    1 => lbs_blocks::<S, J, W, 1, N, T, R>(s, palette, p, at, stop, opt),
+                    2 => lbs_blocks::<S, J, W, 2, N, T, R>(s, palette, p, at, stop, opt),
+                    3 => lbs_blocks::<S, J, W, 3, N, T, R>(s, palette, p, at, stop, opt),
+                    _ => {
+                        lbs_blocks::<S, J, W, COMPACT_SLOTS, N, T, R>(s, palette, p, at, stop, opt)
+                    }
                 },
             );
             (at, c) = (end, next);
         }
+        let rb = p.records_box(S::LANES);
+        job.merge_bounds(rb);
     }
     finish(s, job, &boxed, full, (full < n).then(|| count.at(full)), tail);
 }
@@ -261,7 +327,14 @@ pub(crate) fn run_compact<S: Simd, J: JointIndex, W: Weight, const N: bool, cons
 /// instances (ARCHITECTURE.md). The partial last block goes to `tail` as a plain job
 /// with its group's count, as in [`run_compact`].
 #[inline(always)]
-pub(crate) fn run_dq<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: bool>(
+pub(crate) fn run_dq<
+    S: Simd,
+    J: JointIndex,
+    W: Weight,
+    const N: bool,
+    const T: bool,
+    const R: bool,
+>(
     s: S,
     job: &mut Job<'_, J, W>,
     tail: impl FnOnce(&mut Job<'_, J, W>),
@@ -273,16 +346,19 @@ pub(crate) fn run_dq<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: 
     let (opt, slots) = (Opt::of(job), job.slots);
     let counts = job.counts.take();
     let count = Count { counts, n, slots };
-    let mut boxed = Boxed::new(s, opt);
+    let mut boxed = Boxed::new(s, opt, R);
+    let mut p = Planes::new::<R>(job, opt);
     scanned(
         s,
         &mut boxed,
-        &mut Planes::new(job),
+        &mut p,
         0,
         full,
         #[inline(always)]
-        |p, at, stop| dq_blocks::<S, J, W, N, T>(s, palette, p, at, stop, opt, count),
+        |p, at, stop| dq_blocks::<S, J, W, N, T, R>(s, palette, p, at, stop, opt, count),
     );
+    let rb = p.records_box(S::LANES);
+    job.merge_bounds(rb);
     finish(s, job, &boxed, full, (full < n).then(|| count.at(full)), tail);
 }
 
@@ -307,7 +383,15 @@ impl Count<'_> {
 
 /// The full blocks `at..end` (`end − at` a multiple of `S::LANES`) with `K` slots.
 #[inline(always)]
-fn lbs_blocks<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
+fn lbs_blocks<
+    S: Simd,
+    J: JointIndex,
+    W: Weight,
+    const K: usize,
+    const N: bool,
+    const T: bool,
+    const R: bool,
+>(
     s: S,
     palette: &[JointMatrix],
     p: &mut Planes<'_, J, W>,
@@ -322,12 +406,14 @@ fn lbs_blocks<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, 
     let weights: [&[W]; K] = core::array::from_fn(|k| &pw[k][..end]);
     #[cfg(target_arch = "wasm32")]
     if K > 1 {
-        return wasm_slot_loop::<S, J, W, K, N, T>(s, palette, p, &joints, &weights, at, end, opt);
+        return wasm_slot_loop::<S, J, W, K, N, T, R>(
+            s, palette, p, &joints, &weights, at, end, opt,
+        );
     }
     // Every closure the block loop runs is `#[inline(always)]`: a closure is a function
     // of its own, compiled without the entry point's target features unless inlined
     // into it, and then every lane operation in it would be an out-of-line call.
-    blocks::<S, J, W, N, T>(
+    blocks::<S, J, W, N, T, R>(
         p,
         at,
         end,
@@ -336,7 +422,7 @@ fn lbs_blocks<S: Simd, J: JointIndex, W: Weight, const K: usize, const N: bool, 
             let j: [&[J]; K] = core::array::from_fn(|k| &joints[k][r.clone()]);
             let w: [&[W]; K] = core::array::from_fn(|k| &weights[k][r.clone()]);
             if let Some(c) = lbs_blend::<S, J, W, K>(s, palette, &j, &w) {
-                transform::<S, N, T>(s, &c, io, opt);
+                transform::<S, N, T, R>(s, &c, io, opt);
             }
         },
     );
@@ -363,6 +449,7 @@ fn wasm_slot_loop<
     const K: usize,
     const N: bool,
     const T: bool,
+    const R: bool,
 >(
     s: S,
     palette: &[JointMatrix],
@@ -385,7 +472,7 @@ fn wasm_slot_loop<
         // One weight: `to_f32` is the contract's step 1 (`weight_lanes` vectorises it).
         s.mat_scale(s.mat_load(&palette[j[v].index()]), w[v].to_f32())
     }
-    blocks::<S, J, W, N, T>(
+    blocks::<S, J, W, N, T, R>(
         p,
         at,
         end,
@@ -406,7 +493,7 @@ fn wasm_slot_loop<
                     acc
                 },
             );
-            transform::<S, N, T>(s, &c, io, opt);
+            transform::<S, N, T, R>(s, &c, io, opt);
         },
     );
 }
@@ -414,7 +501,7 @@ fn wasm_slot_loop<
 /// The full blocks `at..end` of a DQS job, each blending the slot count `slots(at)`
 /// (every block lies inside one [`GROUP`], so a compacted job's count is its group's).
 #[inline(always)]
-fn dq_blocks<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: bool>(
+fn dq_blocks<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: bool, const R: bool>(
     s: S,
     palette: &[DualQuat],
     p: &mut Planes<'_, J, W>,
@@ -426,7 +513,7 @@ fn dq_blocks<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: bool>(
     let (pj, pw) = (p.joints, p.weights);
     let joints: [&[J]; MAX_INFLUENCES] = pj.map(|q| q.get(..end).unwrap_or_default());
     let weights: [&[W]; MAX_INFLUENCES] = pw.map(|q| q.get(..end).unwrap_or_default());
-    blocks::<S, J, W, N, T>(
+    blocks::<S, J, W, N, T, R>(
         p,
         at,
         end,
@@ -434,7 +521,7 @@ fn dq_blocks<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: bool>(
         |r, io| {
             let k = count.at(r.start);
             if let Some(c) = dq_blend::<S, J, W>(s, palette, &joints, &weights, k, r) {
-                transform::<S, N, T>(s, &c, io, opt);
+                transform::<S, N, T, R>(s, &c, io, opt);
             }
         },
     );
@@ -443,12 +530,15 @@ fn dq_blocks<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: bool>(
 /// Runs `body` on every full block `at..end` (`end − at` a multiple of `S::LANES`) with
 /// the block's range and its input and output planes.
 #[inline(always)]
-fn blocks<S: Simd, J, W, const N: bool, const T: bool>(
+fn blocks<S: Simd, J, W, const N: bool, const T: bool, const R: bool>(
     p: &mut Planes<'_, J, W>,
     mut at: usize,
     end: usize,
     mut body: impl FnMut(core::ops::Range<usize>, &mut Io<'_, '_>),
 ) {
+    if R {
+        return record_blocks::<S, J, W, N, T>(p, at, end, body);
+    }
     // Each plane re-sliced to `end`: the loop condition then proves every block's range
     // in bounds, and the per-block checks go.
     let l = S::LANES;
@@ -484,7 +574,41 @@ fn blocks<S: Simd, J, W, const N: bool, const T: bool>(
             } else {
                 [&mut [], &mut [], &mut [], &mut []]
             },
-            _a: core::marker::PhantomData,
+            rec: None,
+        };
+        body(r, &mut io);
+        at += l;
+    }
+}
+
+/// [`blocks`] for records output: the same inputs, and each block's records instead of
+/// output planes.
+#[inline(always)]
+fn record_blocks<S: Simd, J, W, const N: bool, const T: bool>(
+    p: &mut Planes<'_, J, W>,
+    mut at: usize,
+    end: usize,
+    mut body: impl FnMut(core::ops::Range<usize>, &mut Io<'_, '_>),
+) {
+    let l = S::LANES;
+    let [px, py, pz] = p.pos.map(|q| &q[..end]);
+    let [nx, ny, nz] = if N { p.nrm.map(|q| &q[..end]) } else { [&[][..]; 3] };
+    let [tx, ty, tz, tw] = if T { p.tan.map(|q| &q[..end]) } else { [&[][..]; 4] };
+    let Some(rec) = &mut p.rec else { return };
+    while at + l <= end {
+        let r = at..at + l;
+        let mut io = Io {
+            pos: [&px[r.clone()], &py[r.clone()], &pz[r.clone()]],
+            nrm: if N { [&nx[r.clone()], &ny[r.clone()], &nz[r.clone()]] } else { [&[]; 3] },
+            tan: if T {
+                [&tx[r.clone()], &ty[r.clone()], &tz[r.clone()], &tw[r.clone()]]
+            } else {
+                [&[]; 4]
+            },
+            out_pos: [&mut [], &mut [], &mut []],
+            out_nrm: [&mut [], &mut [], &mut []],
+            out_tan: [&mut [], &mut [], &mut [], &mut []],
+            rec: Some((&mut *rec, at)),
         };
         body(r, &mut io);
         at += l;
@@ -521,10 +645,11 @@ const SCAN: usize = 256;
 
 impl<S: Simd> Boxed<S> {
     #[inline(always)]
-    fn new(s: S, opt: Opt) -> Self {
+    fn new(s: S, opt: Opt, records: bool) -> Self {
         let (lo, hi) =
             (s.load(&[f32::INFINITY; MAX_LANES]), s.load(&[f32::NEG_INFINITY; MAX_LANES]));
-        Boxed { on: opt.bounds, acc: [lo, lo, lo, hi, hi, hi] }
+        // Records output keeps its box in its own accumulators (`Rec`): nothing to scan.
+        Boxed { on: opt.bounds && !records, acc: [lo, lo, lo, hi, hi, hi] }
     }
 
     /// Where the run of blocks from `at` (towards `end`) stops.
@@ -563,15 +688,21 @@ impl<S: Simd> Boxed<S> {
             s.store(v, &mut a);
             a
         });
-        let mut b = Aabb::EMPTY;
-        // Lane `i` of six arrays.
-        #[allow(clippy::needless_range_loop)]
-        for i in 0..S::LANES {
-            let (lo, hi) = ([0, 1, 2].map(|r| lanes[r][i]), [3, 4, 5].map(|r| lanes[r][i]));
-            b = b.raw_merge(Aabb { min: lo.into(), max: hi.into() });
-        }
-        Some(b)
+        Some(reduce_lanes(&lanes, S::LANES))
     }
+}
+
+/// The box of the first `l` lanes of per-lane accumulators (minima of x, y, z, then
+/// maxima), merged in lane order by the kernel's `lesser`/`greater` rule.
+fn reduce_lanes(lanes: &[[f32; MAX_LANES]; 6], l: usize) -> Aabb {
+    let mut b = Aabb::EMPTY;
+    // Lane `i` of six arrays.
+    #[allow(clippy::needless_range_loop)]
+    for i in 0..l {
+        let (lo, hi) = ([0, 1, 2].map(|r| lanes[r][i]), [3, 4, 5].map(|r| lanes[r][i]));
+        b = b.raw_merge(Aabb { min: lo.into(), max: hi.into() });
+    }
+    b
 }
 
 /// Weights of any type as `f32` (step 1 of the contract) into `out` (as long as `w`),
@@ -722,12 +853,15 @@ fn translation<S: Simd>(s: S, f: S::F, p: [S::F; 4], q: [S::F; 4]) -> S::F {
 /// positions, normals and tangents (steps 3–6 of the contract; the same for both
 /// methods).
 #[inline(always)]
-fn transform<S: Simd, const N: bool, const T: bool>(
+fn transform<S: Simd, const N: bool, const T: bool, const R: bool>(
     s: S,
     c: &[S::F; 12],
     io: &mut Io<'_, '_>,
     opt: Opt,
 ) {
+    if R {
+        return transform_records::<S, N, T>(s, c, io, opt);
+    }
     let (x, y, z) = (s.load(io.pos[0]), s.load(io.pos[1]), s.load(io.pos[2]));
     for r in 0..3 {
         let row = &c[4 * r..4 * r + 4];
@@ -750,6 +884,114 @@ fn transform<S: Simd, const N: bool, const T: bool>(
         let tw = s.load(io.tan[3]);
         s.store(tw, io.out_tan[3]);
     }
+}
+
+/// [`transform`] for records output: the same arithmetic on the same values, the
+/// results written as the job's records ([`emit`]) instead of to planes.
+#[inline(always)]
+fn transform_records<S: Simd, const N: bool, const T: bool>(
+    s: S,
+    c: &[S::F; 12],
+    io: &mut Io<'_, '_>,
+    opt: Opt,
+) {
+    let (x, y, z) = (s.load(io.pos[0]), s.load(io.pos[1]), s.load(io.pos[2]));
+    let mut pos = [x; 3];
+    for (r, o) in pos.iter_mut().enumerate() {
+        let row = &c[4 * r..4 * r + 4];
+        *o = s.add(s.add(s.add(s.mul(row[0], x), s.mul(row[1], y)), s.mul(row[2], z)), row[3]);
+    }
+    let nrm = if N {
+        let v = [s.load(io.nrm[0]), s.load(io.nrm[1]), s.load(io.nrm[2])];
+        linear(s, c, v, opt.renormalize)
+    } else {
+        [x; 3]
+    };
+    let tan = if T {
+        let v = [s.load(io.tan[0]), s.load(io.tan[1]), s.load(io.tan[2])];
+        let [a, b, d] = linear(s, c, v, opt.renormalize);
+        [a, b, d, s.load(io.tan[3])]
+    } else {
+        [x; 4]
+    };
+    if let Some((rec, at)) = &mut io.rec {
+        emit::<S, N, T>(s, rec, *at, pos, nrm, tan);
+    }
+}
+
+/// A block's results as records: each segment's columns through [`Simd::put_records`]
+/// at the block's first vertex `at`, and with the box on, the positions into the lanes'
+/// accumulators. With tangents running as normals (`tw` set, [`crate::backend::select`])
+/// the tangent columns are the normal path's and the copied w.
+#[inline(always)]
+fn emit<S: Simd, const N: bool, const T: bool>(
+    s: S,
+    rec: &mut Rec<'_>,
+    at: usize,
+    p: [S::F; 3],
+    n: [S::F; 3],
+    t: [S::F; 4],
+) {
+    let l = S::LANES;
+    if let Some(acc) = &mut rec.acc {
+        for (r, &v) in p.iter().enumerate() {
+            let lo = s.min(v, s.load(&acc[r]));
+            s.store(lo, &mut acc[r]);
+            let hi = s.max(v, s.load(&acc[3 + r]));
+            s.store(hi, &mut acc[3 + r]);
+        }
+    }
+    let t = if !T && N && !rec.tw.is_empty() {
+        [n[0], n[1], n[2], s.load(&rec.tw[at..at + l])]
+    } else {
+        t
+    };
+    // One segment per leading attribute (`Records::segments`), one by one, each arm
+    // compiled once: in a loop over the segments LLVM hoisted every arm's shuffles out of
+    // it (they do not depend on the segment) and spilled them all. `N`/`T` guard the
+    // arms whose columns the instance computes (validation never asks for others).
+    let tangents = N || T;
+    let [by_pos, by_nrm, by_tan] = rec.segments;
+    if let Some((seg, d, stride)) = segment(rec, by_pos, at) {
+        match seg {
+            Columns::Pos => s.put_records(&p, d, stride),
+            Columns::PosNrm if N => s.put_records(&[p[0], p[1], p[2], n[0], n[1], n[2]], d, stride),
+            Columns::PosTan if tangents => {
+                s.put_records(&[p[0], p[1], p[2], t[0], t[1], t[2], t[3]], d, stride)
+            }
+            Columns::PosNrmTan if N && T => s.put_records(
+                &[p[0], p[1], p[2], n[0], n[1], n[2], t[0], t[1], t[2], t[3]],
+                d,
+                stride,
+            ),
+            _ => {}
+        }
+    }
+    if N && let Some((seg, d, stride)) = segment(rec, by_nrm, at) {
+        match seg {
+            Columns::Nrm => s.put_records(&n, d, stride),
+            Columns::NrmTan if T => {
+                s.put_records(&[n[0], n[1], n[2], t[0], t[1], t[2], t[3]], d, stride)
+            }
+            _ => {}
+        }
+    }
+    if tangents && let Some((Columns::Tan, d, stride)) = segment(rec, by_tan, at) {
+        s.put_records(&t, d, stride);
+    }
+}
+
+/// A segment's columns, and its bytes from the block at `at` on with their stride.
+#[inline(always)]
+fn segment<'r>(
+    rec: &'r mut Rec<'_>,
+    seg: Option<Segment>,
+    at: usize,
+) -> Option<(Columns, &'r mut [u8], usize)> {
+    let seg = seg?;
+    let stride = *rec.strides.get(seg.buf)?;
+    let d = rec.bufs.get_mut(seg.buf)?.get_mut(at * stride + seg.offset..)?;
+    Some((seg.columns, d, stride))
 }
 
 /// The 3×3 part applied to a direction, then the optional renormalisation.

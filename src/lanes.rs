@@ -27,6 +27,8 @@
 //! - `transpose` calls `f(i)` once for every `i` in `0..LANES` and returns the
 //!   twelve matrix elements as lanes: element `e = 4·row + col` of vertex `i` in lane
 //!   `i` of result `e`. Shuffles move bits and change none.
+//! - `put_records` writes only inside its `dst` (checked once per call, before any
+//!   store), each float's bits as they are in its lane.
 //!
 //! These rules are what make every backend produce the same bits as [`Scalar`]
 //! (`crate::backend::scalar`), which is this same trait at one lane.
@@ -167,6 +169,42 @@ pub(crate) trait Simd: Copy {
     /// Builds `LANES` matrices with `f(0)`, …, `f(LANES − 1)` and transposes them into
     /// twelve lane vectors (see the module docs for the exact contract).
     fn transpose(self, f: impl FnMut(usize) -> Self::M) -> [Self::F; 12];
+
+    /// Writes the block's vertices as records: for each lane `i`, the `C` floats
+    /// `cols[0][i]`, …, `cols[C − 1][i]` as `4·C` native-endian bytes at
+    /// `dst[i · stride..]`, and no other byte, with one exception: when records are
+    /// packed (`stride == 4·C`) and `dst` holds more than the block's records, the bytes
+    /// after the last one (inside `dst`) may be overwritten with anything, since they
+    /// belong to the next vertex's record, which the kernel writes later (it writes every
+    /// record of `dst`, in vertex order). Panics (before writing) unless
+    /// `dst.len() ≥ (LANES − 1) · stride + 4·C` and `stride ≥ 4·C`: the kernel never
+    /// passes a shorter slice. The default stores each column to the stack and copies
+    /// the floats out one by one; backends override it with shuffles and wide stores
+    /// (moving bits only, so the bytes are the same).
+    #[inline(always)]
+    fn put_records<const C: usize>(self, cols: &[Self::F; C], dst: &mut [u8], stride: usize) {
+        check_records(Self::LANES, C, dst.len(), stride);
+        let mut a = [[0.0f32; MAX_LANES]; C];
+        for (a, &c) in a.iter_mut().zip(cols) {
+            self.store(c, a);
+        }
+        for (i, rec) in dst.chunks_mut(stride).take(Self::LANES).enumerate() {
+            for (d, a) in rec.chunks_exact_mut(4).zip(&a) {
+                d.copy_from_slice(&a[i].to_ne_bytes());
+            }
+        }
+    }
+}
+
+/// [`Simd::put_records`]' precondition: `LANES` records of `stride` bytes (the last
+/// one `4·C` bytes at least) fit in `len` bytes, and a record's `C` floats fit in its
+/// stride. The backends' unchecked stores rely on it.
+#[inline(always)]
+pub(crate) fn check_records(lanes: usize, c: usize, len: usize, stride: usize) {
+    assert!(
+        stride >= 4 * c && len >= (lanes - 1).saturating_mul(stride).saturating_add(4 * c),
+        "record block out of bounds"
+    );
 }
 
 /// [`Simd::blend`] vertex by vertex: each vertex's matrix is blended in registers, then

@@ -2,14 +2,17 @@
 //! out) and interleaved GPU vertex buffers (position, normal and tangent at byte offsets
 //! within a stride).
 //!
-//! The kernel runs on planes. These calls cut the mesh into runs of [`RUN`] vertices;
-//! each run's inputs are split into planes on the stack (glam input only: planar input
-//! is read in place), skinned by the same kernel and contract as [`crate::skin`] (every
-//! run starts on a multiple of [`RUN`], a multiple of every backend's block, so the bits
-//! are those of one `skin` call on the same data), and written out interleaved while the
-//! run is still in L1. Memory beyond L1 is read and written once, as by `skin`; what this
-//! adds is the interleaving of data that is already in cache. The stack holds at most
-//! 20 KiB of planes per call; nothing is allocated.
+//! The kernel writes these outputs itself: a job with records output runs the records
+//! instance of the same kernel, which stores each block's results from its registers as
+//! whole vertex records (each backend's shuffles and 16-, 8- and 4-byte stores) into the
+//! caller's buffer. Attributes that follow each other in a vertex are written together, and no
+//! byte outside them is touched. A vertex buffer from planar input is one kernel call;
+//! glam values in are split into planes on the stack first, [`RUN`] vertices at a time
+//! (every run starts on a multiple of [`RUN`], a multiple of every backend's block and of
+//! [`crate::compact::GROUP`], so the bits are those of one `skin` call on the same data).
+//! [`Vec3A`] values out go through a run-sized stack stage (their padding is not plain
+//! bytes, so they have no byte view). Nothing is allocated; the stack holds at most
+//! 20 KiB.
 
 use core::ops::Range;
 
@@ -17,22 +20,23 @@ use glam::{Vec3, Vec3A, Vec4};
 
 use crate::bounds::Aabb;
 use crate::compact::CompactInfluences;
-use crate::dispatch::{Backend, SkinInput, SkinOptions, SkinOutput, Token, run_one, run_validated};
+use crate::dispatch::{Backend, Dest, SkinInput, SkinOptions, Token, job_to, run_one};
 use crate::error::{Error, Stream, check_at_least, check_len};
+use crate::job::{Columns, Records, Segment};
 use crate::palette::{PaletteEntry, PaletteRef};
 use crate::streams::{
-    AnyInfluences, Influences, InfluencesVisitor, JointIndex, Vec3Planes, Vec3PlanesMut,
-    Vec4Planes, Vec4PlanesMut, Weight,
+    AnyInfluences, Influences, InfluencesVisitor, JointIndex, Vec3Planes, Vec4Planes, Weight,
 };
 
-/// Vertices per run: a multiple of every backend's block (16 lanes at most), and small
-/// enough that a run's planes (10 input and 10 output planes of 1 KiB) stay in L1.
+/// Vertices per run of values in: a multiple of every backend's block (16 lanes at most)
+/// and of [`crate::compact::GROUP`], and small enough that a run's ten input planes of
+/// 1 KiB stay in L1.
 pub const RUN: usize = 256;
 
 mod sealed {
     use super::*;
 
-    /// What the staged calls need of influences: their size, and the typed view (with
+    /// What the value and vertex-buffer calls need of influences: their size, and the typed view (with
     /// a compacted view's counts) handed to a visitor that skins a run of it.
     pub trait RunRange {
         fn vertices(&self) -> usize;
@@ -56,11 +60,98 @@ mod sealed {
     impl Sealed for [f32; 3] {}
     impl Sealed for glam::Vec4 {}
     impl Sealed for [f32; 4] {}
+
+    /// How slices of a three-float value type are written as records: in place for
+    /// plain-byte types, through a stack stage for [`Vec3A`] (its padding is not plain
+    /// bytes, so it has no byte view).
+    pub trait Records3: Sized {
+        type Stage: Default;
+        /// Runs `f` on byte views of `pos` and `nrm` (`nrm` may be empty), then copies
+        /// the stage into them if one was used.
+        fn with_records<R>(
+            pos: &mut [Self],
+            nrm: &mut [Self],
+            stage: &mut Self::Stage,
+            f: impl FnOnce(&mut [u8], &mut [u8]) -> R,
+        ) -> R;
+    }
+
+    /// The byte view of a slice of four-float values.
+    pub trait Records4: Sized {
+        fn record_bytes(s: &mut [Self]) -> &mut [u8];
+    }
+
+    /// The stage of values that are not plain bytes: one run of `[f32; 3]` records, copied
+    /// into the caller's values after the run.
+    pub struct ValueStage {
+        pos: [[f32; 3]; RUN],
+        nrm: [[f32; 3]; RUN],
+    }
+
+    impl Default for ValueStage {
+        fn default() -> Self {
+            Self { pos: [[0.0; 3]; RUN], nrm: [[0.0; 3]; RUN] }
+        }
+    }
+
+    macro_rules! in_place {
+        ($($t:ty),*) => {$(
+            impl Records3 for $t {
+                type Stage = ();
+                #[inline]
+                fn with_records<R>(
+                    pos: &mut [Self],
+                    nrm: &mut [Self],
+                    _: &mut (),
+                    f: impl FnOnce(&mut [u8], &mut [u8]) -> R,
+                ) -> R {
+                    f(bytemuck::cast_slice_mut(pos), bytemuck::cast_slice_mut(nrm))
+                }
+            }
+        )*};
+    }
+    in_place!(glam::Vec3, [f32; 3]);
+
+    impl Records3 for glam::Vec3A {
+        type Stage = ValueStage;
+        fn with_records<R>(
+            pos: &mut [Self],
+            nrm: &mut [Self],
+            stage: &mut ValueStage,
+            f: impl FnOnce(&mut [u8], &mut [u8]) -> R,
+        ) -> R {
+            let (p, q) = (pos.len().min(RUN), nrm.len().min(RUN));
+            let out = f(
+                bytemuck::cast_slice_mut(&mut stage.pos[..p]),
+                bytemuck::cast_slice_mut(&mut stage.nrm[..q]),
+            );
+            for (d, s) in pos.iter_mut().zip(&stage.pos[..p]) {
+                *d = glam::Vec3A::from_array(*s);
+            }
+            for (d, s) in nrm.iter_mut().zip(&stage.nrm[..q]) {
+                *d = glam::Vec3A::from_array(*s);
+            }
+            out
+        }
+    }
+
+    impl Records4 for glam::Vec4 {
+        #[inline]
+        fn record_bytes(s: &mut [Self]) -> &mut [u8] {
+            bytemuck::cast_slice_mut(s)
+        }
+    }
+    impl Records4 for [f32; 4] {
+        #[inline]
+        fn record_bytes(s: &mut [Self]) -> &mut [u8] {
+            bytemuck::cast_slice_mut(s)
+        }
+    }
 }
 
 /// A three-float vertex attribute stored as one value per vertex: [`Vec3`], [`Vec3A`] or
 /// `[f32; 3]`.
-pub trait Vec3Like: Copy + sealed::Sealed {
+pub trait Vec3Like: Copy + sealed::Sealed + sealed::Records3 {
     /// The components.
     fn components(self) -> [f32; 3];
     /// From components.
@@ -69,7 +160,7 @@ pub trait Vec3Like: Copy + sealed::Sealed {
 
 /// A four-float vertex attribute (tangents: xyz and the handedness w): [`Vec4`] or
 /// `[f32; 4]`.
-pub trait Vec4Like: Copy + sealed::Sealed {
+pub trait Vec4Like: Copy + sealed::Sealed + sealed::Records4 {
     /// The components.
     fn components(self) -> [f32; 4];
     /// From components.
@@ -168,7 +259,7 @@ impl<'a, V3, V4> AosOutput<'a, V3, V4> {
         AosOutput { positions, normals, tangents: Some(tangents), bounds }
     }
 
-    /// Asks for the box of the skinned positions (as [`SkinOutput::with_bounds`]).
+    /// Asks for the box of the skinned positions (as [`crate::SkinOutput::with_bounds`]).
     pub fn with_bounds(mut self, bounds: &'a mut Aabb) -> Self {
         self.bounds = Some(bounds);
         self
@@ -261,22 +352,22 @@ impl<'a> VertexBufferOutput<'a> {
         Self { bytes, layout, bounds: None }
     }
 
-    /// Asks for the box of the skinned positions (as [`SkinOutput::with_bounds`]).
+    /// Asks for the box of the skinned positions (as [`crate::SkinOutput::with_bounds`]).
     pub fn with_bounds(mut self, bounds: &'a mut Aabb) -> Self {
         self.bounds = Some(bounds);
         self
     }
 }
 
-/// One run's planes on the stack.
+/// One run's input planes on the stack (values in only: planar input is read in place).
 struct Scratch {
     pos: [[f32; RUN]; 3],
     nrm: [[f32; RUN]; 3],
     tan: [[f32; RUN]; 4],
 }
 
-impl Scratch {
-    const fn new() -> Self {
+impl Default for Scratch {
+    fn default() -> Self {
         Self { pos: [[0.0; RUN]; 3], nrm: [[0.0; RUN]; 3], tan: [[0.0; RUN]; 4] }
     }
 }
@@ -285,25 +376,27 @@ fn planes3(p: &[[f32; RUN]; 3], n: usize) -> Result<Vec3Planes<'_>, Error> {
     Vec3Planes::new(&p[0][..n], &p[1][..n], &p[2][..n])
 }
 
-fn planes3_mut(p: &mut [[f32; RUN]; 3], n: usize) -> Result<Vec3PlanesMut<'_>, Error> {
-    let [x, y, z] = p;
-    Vec3PlanesMut::new(&mut x[..n], &mut y[..n], &mut z[..n])
-}
-
-/// What a run reads: planar input sliced in place, or values split into the scratch.
+/// What a run reads: planar input sliced in place (the whole mesh is one run), or
+/// values split into planes on the stack, [`RUN`] vertices at a time.
 trait Source {
+    /// The stack planes a run is split into (`()` for planar input).
+    type Scratch: Default;
+    /// Vertices per run.
+    const RUN: usize;
     fn len_check(&self, n: usize) -> Result<(), Error>;
     fn has(&self) -> (bool, bool);
     /// Run `r`'s input: the streams `want` (normals, tangents) asks for, and positions.
     fn run<'s>(
         &'s self,
         r: Range<usize>,
-        s: &'s mut Scratch,
+        s: &'s mut Self::Scratch,
         want: (bool, bool),
     ) -> Result<SkinInput<'s>, Error>;
 }
 
 impl Source for SkinInput<'_> {
+    type Scratch = ();
+    const RUN: usize = usize::MAX;
     fn len_check(&self, n: usize) -> Result<(), Error> {
         check_len(Stream::Positions, n, self.positions.len())?;
         if let Some(i) = &self.normals {
@@ -320,7 +413,7 @@ impl Source for SkinInput<'_> {
     fn run<'s>(
         &'s self,
         r: Range<usize>,
-        _: &'s mut Scratch,
+        _: &'s mut (),
         want: (bool, bool),
     ) -> Result<SkinInput<'s>, Error> {
         let mut input = self.slice(r)?;
@@ -335,6 +428,8 @@ impl Source for SkinInput<'_> {
 }
 
 impl<V3: Vec3Like, V4: Vec4Like> Source for AosInput<'_, V3, V4> {
+    type Scratch = Scratch;
+    const RUN: usize = RUN;
     fn len_check(&self, n: usize) -> Result<(), Error> {
         check_len(Stream::Positions, n, self.positions.len())?;
         if let Some(i) = self.normals {
@@ -357,10 +452,10 @@ impl<V3: Vec3Like, V4: Vec4Like> Source for AosInput<'_, V3, V4> {
         let n = r.len();
         let normals = self.normals.filter(|_| want.0);
         let tangents = self.tangents.filter(|_| want.1);
-        let split3 = |src: &[V3], dst: &mut [[f32; RUN]; 3]| {
-            for (i, v) in src.iter().enumerate() {
-                let [x, y, z] = v.components();
-                (dst[0][i], dst[1][i], dst[2][i]) = (x, y, z);
+        // Zipped, so no element is bounds-checked and the loop vectorises.
+        let split3 = |src: &[V3], [a, b, c]: &mut [[f32; RUN]; 3]| {
+            for (((v, x), y), z) in src.iter().zip(a).zip(b).zip(c) {
+                [*x, *y, *z] = v.components();
             }
         };
         let pos = self.positions.get(r.clone()).unwrap_or_default();
@@ -369,9 +464,10 @@ impl<V3: Vec3Like, V4: Vec4Like> Source for AosInput<'_, V3, V4> {
             split3(nrm.get(r.clone()).unwrap_or_default(), &mut s.nrm);
         }
         if let Some(tan) = tangents {
-            for (i, v) in tan.get(r.clone()).unwrap_or_default().iter().enumerate() {
-                let [x, y, z, w] = v.components();
-                (s.tan[0][i], s.tan[1][i], s.tan[2][i], s.tan[3][i]) = (x, y, z, w);
+            let [a, b, c, d] = &mut s.tan;
+            let src = tan.get(r.clone()).unwrap_or_default();
+            for ((((v, x), y), z), w) in src.iter().zip(a).zip(b).zip(c).zip(d) {
+                [*x, *y, *z, *w] = v.components();
             }
         }
         let Scratch { pos, nrm, tan } = s;
@@ -387,16 +483,48 @@ impl<V3: Vec3Like, V4: Vec4Like> Source for AosInput<'_, V3, V4> {
     }
 }
 
-/// Where a run's skinned planes go.
+/// Where the kernel writes: records (interleaved vertices) straight into the caller's
+/// memory, each block from the registers it computed them in.
 trait Sink {
+    /// Stack memory for what cannot be written in place ([`Vec3A`] values: their padding
+    /// is not plain bytes), `()` otherwise.
+    type Stage: Default;
     fn len_check(&self, n: usize) -> Result<(), Error>;
     fn has(&self) -> (bool, bool);
     fn wants_bounds(&self) -> bool;
     fn set_bounds(&mut self, b: Aabb);
-    fn write(&mut self, start: usize, n: usize, s: &Scratch);
+    /// Runs `skin` on the records of vertices `r` (at most [`RUN`] long when a stage is
+    /// used) and returns what it returns.
+    fn run<R>(
+        &mut self,
+        r: Range<usize>,
+        stage: &mut Self::Stage,
+        skin: impl FnOnce(Records<'_>) -> R,
+    ) -> R;
+}
+
+/// The records of separate value slices: positions, normals and tangents each in their
+/// own buffer, one attribute per record.
+fn value_records<'a>(
+    bufs: [&'a mut [u8]; 3],
+    strides: [usize; 3],
+    has: (bool, bool),
+) -> Records<'a> {
+    let seg = |columns, buf| Some(Segment { columns, buf, offset: 0 });
+    Records {
+        bufs,
+        strides,
+        segments: [
+            seg(Columns::Pos, 0),
+            if has.0 { seg(Columns::Nrm, 1) } else { None },
+            if has.1 { seg(Columns::Tan, 2) } else { None },
+        ],
+        tw: &[],
+    }
 }
 
 impl<V3: Vec3Like, V4: Vec4Like> Sink for AosOutput<'_, V3, V4> {
+    type Stage = V3::Stage;
     fn len_check(&self, n: usize) -> Result<(), Error> {
         check_len(Stream::OutPositions, n, self.positions.len())?;
         if let Some(o) = &self.normals {
@@ -418,26 +546,63 @@ impl<V3: Vec3Like, V4: Vec4Like> Sink for AosOutput<'_, V3, V4> {
             **o = b;
         }
     }
-    fn write(&mut self, start: usize, n: usize, s: &Scratch) {
-        let join3 = |dst: &mut [V3], src: &[[f32; RUN]; 3]| {
-            for (i, d) in dst.iter_mut().enumerate() {
-                *d = V3::from_components([src[0][i], src[1][i], src[2][i]]);
-            }
+    fn run<R>(
+        &mut self,
+        r: Range<usize>,
+        stage: &mut V3::Stage,
+        skin: impl FnOnce(Records<'_>) -> R,
+    ) -> R {
+        let has = (self.normals.is_some(), self.tangents.is_some());
+        let tan = match &mut self.tangents {
+            Some(t) => V4::record_bytes(t.get_mut(r.clone()).unwrap_or_default()),
+            None => &mut [],
         };
-        let r = start..start + n;
-        join3(self.positions.get_mut(r.clone()).unwrap_or_default(), &s.pos);
-        if let Some(o) = &mut self.normals {
-            join3(o.get_mut(r.clone()).unwrap_or_default(), &s.nrm);
-        }
-        if let Some(o) = &mut self.tangents {
-            for (i, d) in o.get_mut(r).unwrap_or_default().iter_mut().enumerate() {
-                *d = V4::from_components([s.tan[0][i], s.tan[1][i], s.tan[2][i], s.tan[3][i]]);
+        let nrm = self.normals.as_deref_mut().unwrap_or_default();
+        let (v3, v4) = (core::mem::size_of::<[f32; 3]>(), core::mem::size_of::<[f32; 4]>());
+        V3::with_records(
+            self.positions.get_mut(r.clone()).unwrap_or_default(),
+            nrm.get_mut(r).unwrap_or_default(),
+            stage,
+            |pos, nrm| skin(value_records([pos, nrm, tan], [v3, v3, v4], has)),
+        )
+    }
+}
+
+impl VertexLayout {
+    /// The layout's attributes as record segments in buffer 0, each at the index of the
+    /// attribute it starts with: positions, normals and tangents that follow each other
+    /// without a gap in that order are one segment (written together by the kernel).
+    fn segments(&self) -> [Option<Segment>; 3] {
+        let mut attrs = [
+            Some((self.position, Columns::Pos)),
+            self.normal.map(|o| (o, Columns::Nrm)),
+            self.tangent.map(|o| (o, Columns::Tan)),
+        ];
+        attrs.sort_unstable_by_key(|a| a.map_or(usize::MAX, |a| a.0));
+        let mut segs: [Option<Segment>; 3] = [None; 3];
+        let mut last: Option<Segment> = None;
+        for (offset, c) in attrs.into_iter().flatten() {
+            if let Some(l) = &mut last
+                && l.offset + 4 * l.columns.floats() == offset
+                && let Some(merged) = l.columns.then(c)
+            {
+                l.columns = merged;
+                continue;
             }
+            if let Some(l) = last {
+                segs[l.columns.lead()] = Some(l);
+            }
+            last = Some(Segment { columns: c, buf: 0, offset });
         }
+        if let Some(l) = last {
+            segs[l.columns.lead()] = Some(l);
+        }
+        segs
     }
 }
 
 impl Sink for VertexBufferOutput<'_> {
+    type Stage = ();
     fn len_check(&self, n: usize) -> Result<(), Error> {
         self.layout.check()?;
         let needed = n.checked_mul(self.layout.stride).ok_or(Error::LengthMismatch {
@@ -458,29 +623,15 @@ impl Sink for VertexBufferOutput<'_> {
             **o = b;
         }
     }
-    fn write(&mut self, start: usize, n: usize, s: &Scratch) {
-        let l = self.layout;
-        let bytes = self.bytes.get_mut(start * l.stride..(start + n) * l.stride);
-        for (i, v) in bytes.unwrap_or_default().chunks_exact_mut(l.stride).enumerate() {
-            put(v, l.position, [s.pos[0][i], s.pos[1][i], s.pos[2][i]]);
-            if let Some(o) = l.normal {
-                put(v, o, [s.nrm[0][i], s.nrm[1][i], s.nrm[2][i]]);
-            }
-            if let Some(o) = l.tangent {
-                put(v, o, [s.tan[0][i], s.tan[1][i], s.tan[2][i], s.tan[3][i]]);
-            }
-        }
-    }
-}
-
-/// Writes `values` as native-endian bytes at `at` (the layout was checked, so the bytes
-/// are inside the vertex).
-#[inline(always)]
-fn put<const N: usize>(vertex: &mut [u8], at: usize, values: [f32; N]) {
-    if let Some(d) = vertex.get_mut(at..at + 4 * N) {
-        for (d, v) in d.chunks_exact_mut(4).zip(values) {
-            d.copy_from_slice(&v.to_ne_bytes());
-        }
+    fn run<R>(&mut self, r: Range<usize>, _: &mut (), skin: impl FnOnce(Records<'_>) -> R) -> R {
+        let stride = self.layout.stride;
+        let bytes = self.bytes.get_mut(r.start * stride..r.end * stride).unwrap_or_default();
+        skin(Records {
+            bufs: [bytes, &mut [], &mut []],
+            strides: [stride, 0, 0],
+            segments: self.layout.segments(),
+            tw: &[],
+        })
     }
 }
 
@@ -536,39 +687,45 @@ impl sealed::RunRange for AnyInfluences<'_> {
     }
 }
 
-/// One staged run: vertices `r` (a multiple of [`RUN`] from the start, itself a multiple
-/// of [`crate::compact::GROUP`], so compacted pieces group their vertices as the whole
-/// does) from `input` into `output`, both `r.len()` long.
-struct StagedRun<'c, 'i, 'o> {
+/// One run: vertices `r` (a multiple of [`RUN`] from the start, itself a multiple of
+/// [`crate::compact::GROUP`], so compacted pieces group their vertices as the whole
+/// does) from `input` into `records`, both `r.len()` long; the run's box if asked for.
+struct RecordRun<'c, 'i, 'o> {
     token: Token,
     palette: PaletteRef<'c>,
     r: Range<usize>,
     input: &'c SkinInput<'i>,
-    output: &'c mut SkinOutput<'o>,
+    records: Records<'o>,
+    streams: (bool, bool),
+    bounds: bool,
     options: SkinOptions,
 }
 
-impl sealed::CountedVisitor for StagedRun<'_, '_, '_> {
-    type Output = Result<(), Error>;
+impl sealed::CountedVisitor for RecordRun<'_, '_, '_> {
+    type Output = Result<Option<Aabb>, Error>;
     fn visit<J: JointIndex, W: Weight>(
         self,
         influences: &Influences<'_, J, W>,
         counts: Option<&[u8]>,
     ) -> Self::Output {
         let piece = influences.slice(self.r.clone())?;
-        let counts = counts.map(|c| c.get(self.r).unwrap_or_default());
-        let (token, palette, options) = (self.token, self.palette, self.options);
-        run_validated(token, palette, &piece, counts, self.input, self.output, options, run_one)
+        let (normals, tangents) = self.streams;
+        let dest = Dest::Records { records: self.records, normals, tangents, bounds: self.bounds };
+        let mut job = job_to(self.palette, &piece, self.input, dest, self.options)?;
+        job.counts = counts.map(|c| c.get(self.r).unwrap_or_default());
+        Ok(run_one(self.token, job))
     }
 }
 
-/// Validates once, then skins run by run. Nothing is written on error.
-fn staged(
+/// Validates once, then skins run by run (one run for planar input), the kernel writing
+/// each block's vertices into the output from its registers. Nothing is written on
+/// error.
+fn skin_records<I: Source, O: Sink>(
     token: Token,
     palette: PaletteRef<'_>,
     influences: &impl SkinInfluences,
-    input: &impl Source,
-    output: &mut impl Sink,
+    input: &I,
+    output: &mut O,
     options: SkinOptions,
 ) -> Result<(), Error> {
     let n = influences.vertices();
@@ -586,44 +743,32 @@ fn staged(
     {
         return Err(Error::PaletteTooShort { max_joint, palette_len: palette.len() });
     }
-    let mut scratch = Scratch::new();
-    let mut out = Scratch::new();
+    let mut scratch = I::Scratch::default();
+    let mut stage = O::Stage::default();
+    // A stage holds one run.
+    let step = if core::mem::size_of::<O::Stage>() > 0 { RUN } else { I::RUN };
     let mut bounds = output.wants_bounds().then_some(Aabb::EMPTY);
     let mut start = 0;
     while start < n {
-        let len = RUN.min(n - start);
+        let len = step.min(n - start);
         let r = start..start + len;
         // Streams whose output is off are not read (the kernel would not either).
         let input = input.run(r.clone(), &mut scratch, (out_n, out_t))?;
-        let mut run_box = Aabb::EMPTY;
-        {
-            let Scratch { pos, nrm, tan } = &mut out;
-            let mut o = SkinOutput::new(planes3_mut(pos, len)?);
-            if out_n {
-                o = o.with_normals(planes3_mut(nrm, len)?);
-            }
-            if out_t {
-                let [x, y, z, w] = tan;
-                let (x, y, z, w) = (&mut x[..len], &mut y[..len], &mut z[..len], &mut w[..len]);
-                o = o.with_tangents(Vec4PlanesMut::new(x, y, z, w)?);
-            }
-            if bounds.is_some() {
-                o = o.with_bounds(&mut run_box);
-            }
-            let output = &mut o;
-            influences.visit_counted(StagedRun {
+        let run_box = output.run(r.clone(), &mut stage, |records| {
+            influences.visit_counted(RecordRun {
                 token,
                 palette,
                 r,
                 input: &input,
-                output,
+                records,
+                streams: (out_n, out_t),
+                bounds: bounds.is_some(),
                 options,
-            })?;
-        }
-        if let Some(b) = &mut bounds {
+            })
+        })?;
+        if let (Some(b), Some(run_box)) = (&mut bounds, run_box) {
             *b = b.raw_merge(run_box);
         }
-        output.write(start, len, &out);
         start += len;
     }
     if let Some(b) = bounds {
@@ -651,7 +796,7 @@ impl Backend {
         options: SkinOptions,
     ) -> Result<(), Error> {
         let token = self.token()?;
-        staged(token, PaletteRef::of(palette), influences, input, output, options)
+        skin_records(token, PaletteRef::of(palette), influences, input, output, options)
     }
 
     /// Skins planar streams into an interleaved vertex buffer (a GPU upload), writing the
@@ -674,7 +819,7 @@ impl Backend {
         options: SkinOptions,
     ) -> Result<(), Error> {
         let token = self.token()?;
-        staged(token, PaletteRef::of(palette), influences, input, output, options)
+        skin_records(token, PaletteRef::of(palette), influences, input, output, options)
     }
 }
 

@@ -453,6 +453,144 @@ impl<J: TestJoint, W: TestWeight> Inputs<J, W> {
     }
 }
 
+impl<J: TestJoint, W: TestWeight> Inputs<J, W> {
+    /// Skins the case into an interleaved vertex buffer whose layout the case's output
+    /// offsets pick (the attributes' order, gaps between them, bytes before and after),
+    /// and into `[f32; 3]`/`[f32; 4]` slices, and checks both against `got` (the planar
+    /// call's planes) and its box.
+    fn check_records(
+        &self,
+        backend: Backend,
+        c: &Case,
+        got: &[Option<Vec<f32>>; 10],
+        bounds: Option<Aabb>,
+    ) -> Result<(), TestCaseError> {
+        let (jp, wp) = (self.joint_planes(c), self.weight_planes(c));
+        let infl =
+            Influences::new(&jp, &wp, self.palette.len(), WeightSumPolicy::Unchecked).unwrap();
+        let p = |i| self.plane(c, i);
+        let mut input = SkinInput::new(Vec3Planes::new(p(0), p(1), p(2)).unwrap());
+        let mut attrs = vec![(0usize, 12usize)];
+        if c.normals {
+            input = input.with_normals(Vec3Planes::new(p(3), p(4), p(5)).unwrap());
+            attrs.push((1, 12));
+        }
+        if c.tangents {
+            input = input.with_tangents(Vec4Planes::new(p(6), p(7), p(8), p(9)).unwrap());
+            attrs.push((2, 16));
+        }
+        let o = c.out_offsets;
+        // One of the orders of the attributes, and 0 or 4 bytes around each.
+        let mut order = attrs.clone();
+        let mut pick = o[0];
+        for i in (1..order.len()).rev() {
+            order.swap(i, pick % (i + 1));
+            pick /= i + 1;
+        }
+        let mut offsets = [None; 3];
+        let mut at = 4 * (o[1] % 3);
+        for (i, &(a, size)) in order.iter().enumerate() {
+            offsets[a] = Some(at);
+            at += size + 4 * (o[2 + i] % 2);
+        }
+        let stride = at + 4 * (o[5] % 2);
+        let layout = VertexLayout {
+            stride,
+            position: offsets[0].unwrap(),
+            normal: offsets[1],
+            tangent: offsets[2],
+        };
+        let opts = SkinOptions::default().with_renormalize(c.renormalize);
+        let mut bytes = vec![0xA5u8; c.n * stride];
+        let mut b = Aabb::EMPTY;
+        let mut out = VertexBufferOutput::new(&mut bytes, layout);
+        if c.bounds {
+            out = out.with_bounds(&mut b);
+        }
+        if c.dqs {
+            backend.skin_vertex_buffer(&self.dq_palette, &infl, &input, &mut out, opts).unwrap();
+        } else {
+            backend.skin_vertex_buffer(&self.palette, &infl, &input, &mut out, opts).unwrap();
+        }
+        if let Some(want) = bounds {
+            prop_assert_eq!(box_bits(&b), box_bits(&want), "{}: vertex buffer box", backend);
+        }
+        let mut covered = vec![false; stride];
+        for &(a, size) in &attrs {
+            let off = offsets[a].unwrap();
+            covered[off..off + size].fill(true);
+        }
+        for (v, rec) in bytes.chunks_exact(stride.max(1)).enumerate() {
+            for &(a, size) in &attrs {
+                let off = offsets[a].unwrap();
+                for e in 0..size / 4 {
+                    let plane = [0, 3, 6][a] + e;
+                    let at = off + 4 * e;
+                    let x = f32::from_ne_bytes(rec[at..at + 4].try_into().unwrap());
+                    let w = got[plane].as_ref().unwrap()[v];
+                    let equal = if plane == 9 { w.to_bits() == x.to_bits() } else { same(w, x) };
+                    prop_assert!(
+                        equal,
+                        "{backend}: {layout:?}: vertex {v}, plane {plane}: {w:e} vs {x:e}"
+                    );
+                }
+            }
+            for (i, &cov) in covered.iter().enumerate() {
+                prop_assert!(
+                    cov || rec[i] == 0xA5,
+                    "{backend}: {layout:?}: vertex {v}: byte {i} written"
+                );
+            }
+        }
+        // Value slices: one buffer per attribute.
+        let rows = |i: usize, k: usize| -> Vec<[f32; 4]> {
+            (0..c.n)
+                .map(|v| core::array::from_fn(|e| if e < k { p(i + e)[v] } else { 0.0 }))
+                .collect()
+        };
+        let three =
+            |r: Vec<[f32; 4]>| -> Vec<[f32; 3]> { r.iter().map(|a| [a[0], a[1], a[2]]).collect() };
+        let (pos, nrm, tan) = (three(rows(0, 3)), three(rows(3, 3)), rows(6, 4));
+        let (mut op, mut on, mut ot) =
+            (vec![[0.0f32; 3]; c.n], vec![[0.0f32; 3]; c.n], vec![[0.0f32; 4]; c.n]);
+        let ai = AosInput {
+            positions: &pos[..],
+            normals: c.normals.then_some(&nrm[..]),
+            tangents: c.tangents.then_some(&tan[..]),
+        };
+        let mut b = Aabb::EMPTY;
+        let mut ao = AosOutput {
+            positions: &mut op[..],
+            normals: c.normals.then_some(&mut on[..]),
+            tangents: c.tangents.then_some(&mut ot[..]),
+            bounds: c.bounds.then_some(&mut b),
+        };
+        if c.dqs {
+            backend.skin_aos(&self.dq_palette, &infl, &ai, &mut ao, opts).unwrap();
+        } else {
+            backend.skin_aos(&self.palette, &infl, &ai, &mut ao, opts).unwrap();
+        }
+        if let Some(want) = bounds {
+            prop_assert_eq!(box_bits(&b), box_bits(&want), "{}: values box", backend);
+        }
+        let flat: [&[f32]; 3] = [op.as_flattened(), on.as_flattened(), ot.as_flattened()];
+        for &(a, size) in &attrs {
+            let k = size / 4;
+            for (i, &x) in flat[a].iter().enumerate() {
+                let plane = [0, 3, 6][a] + i % k;
+                let w = got[plane].as_ref().unwrap()[i / k];
+                let equal = if plane == 9 { w.to_bits() == x.to_bits() } else { same(w, x) };
+                prop_assert!(
+                    equal,
+                    "{backend}: values: vertex {}, plane {plane}: {w:e} vs {x:e}",
+                    i / k
+                );
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A call's ten output buffers (`None` where not skinned) and its box, if asked for.
 type Skinned = ([Option<Vec<f32>>; 10], Option<Aabb>);
 
@@ -568,6 +706,9 @@ fn check_typed<J: TestJoint, W: TestWeight>(
     }
     let merged = merged.expect("pieces always ask for boxes");
     prop_assert_eq!(box_bits(&merged), expected_box(&got), "{}: cut at {:?}", backend, cuts);
+    // The same call into a vertex buffer and into value slices (the kernel writes
+    // records from its registers): the planar bits, the planar box, no other byte.
+    inputs.check_records(backend, c, &got, bounds)?;
     for (plane, (w, g)) in want.iter().zip(&got).enumerate() {
         prop_assert_eq!(w.is_some(), g.is_some(), "plane {} skinned on one side only", plane);
         let (Some(w), Some(g)) = (w, g) else { continue };

@@ -602,3 +602,193 @@ fn vertex_buffer_matches_planar_for_every_stream_set_method_and_compaction() {
         }
     }
 }
+
+/// Planar `skin` of `c` with influences of any type: every stream, the box.
+fn planar_any<J: JointIndex, W: Weight>(
+    c: &Case,
+    b: Backend,
+    infl: &Influences<'_, J, W>,
+) -> Planar {
+    let (p, n, t) = (
+        Vec3Buffer::from_vec3(&c.pos),
+        Vec3Buffer::from_vec3(&c.nrm),
+        Vec4Buffer::from_vec4(&c.tan),
+    );
+    let len = c.pos.len();
+    let (mut op, mut on, mut ot) =
+        (Vec3Buffer::zeroed(len), Vec3Buffer::zeroed(len), Vec4Buffer::zeroed(len));
+    let mut bounds = Aabb::EMPTY;
+    let input = SkinInput::new(p.planes()).with_normals(n.planes()).with_tangents(t.planes());
+    let mut output = SkinOutput::new(op.planes_mut())
+        .with_normals(on.planes_mut())
+        .with_tangents(ot.planes_mut())
+        .with_bounds(&mut bounds);
+    b.skin(&c.palette, infl, &input, &mut output, SkinOptions::default()).unwrap();
+    Planar { pos: op.to_vec3(), nrm: on.to_vec3(), tan: ot.to_interleaved(), bounds }
+}
+
+/// Every arrangement of the skinned attributes within a vertex: each order of the
+/// present ones, packed against each other (written as one record run by the kernel) or
+/// with gaps, with or without leading and trailing bytes. On every backend, for the
+/// kernel's own types (`u16` joints, `f32` weights: one kernel call) and quantised ones
+/// (staged in pieces), at sizes around every lane width: the planar call's bits, the
+/// planar box, and no other byte written.
+#[test]
+fn vertex_buffer_every_attribute_arrangement_matches_planar() {
+    // (attribute, size): 0 position, 1 normal, 2 tangent.
+    let sets: [&[usize]; 4] = [&[0], &[0, 1], &[0, 2], &[0, 1, 2]];
+    let size = |a: usize| if a == 2 { 16 } else { 12 };
+    for b in Backend::available() {
+        for (i, &n) in [0usize, 1, 3, 15, 16, 17, 33, 100].iter().enumerate() {
+            let c = case(n, 701 + i as u64);
+            let quantised = c.buffer();
+            let j16: Vec<[u16; 4]> = c.joints.iter().map(|j| j.map(u16::from)).collect();
+            let w32: Vec<[f32; 4]> = c.weights.iter().map(|w| w.map(|w| w.to_f32())).collect();
+            let native = InfluenceBuffer::from_interleaved(
+                &j16,
+                &w32,
+                c.palette.len(),
+                WeightSumPolicy::Unchecked,
+            )
+            .unwrap();
+            let wants = [planar_any(&c, b, &quantised.view()), planar_any(&c, b, &native.view())];
+            let (p, nr, t) = (
+                Vec3Buffer::from_vec3(&c.pos),
+                Vec3Buffer::from_vec3(&c.nrm),
+                Vec4Buffer::from_vec4(&c.tan),
+            );
+            let input =
+                SkinInput::new(p.planes()).with_normals(nr.planes()).with_tangents(t.planes());
+            for set in sets {
+                let mut orders = Vec::new();
+                permutations(set, &mut Vec::new(), &mut orders);
+                for order in &orders {
+                    for (lead, gap, trail) in [(0, 0, 0), (0, 4, 0), (8, 0, 4), (4, 8, 8)] {
+                        let mut offsets = [None; 3];
+                        let mut at = lead;
+                        for &a in order {
+                            offsets[a] = Some(at);
+                            at += size(a) + gap;
+                        }
+                        let stride = at - gap + trail;
+                        let layout = VertexLayout {
+                            stride,
+                            position: offsets[0].unwrap(),
+                            normal: offsets[1],
+                            tangent: offsets[2],
+                        };
+                        for (typed, want) in wants.iter().enumerate() {
+                            let mut bytes = vec![0xC3u8; n * stride];
+                            let mut bounds = Aabb::EMPTY;
+                            let mut out = VertexBufferOutput::new(&mut bytes, layout)
+                                .with_bounds(&mut bounds);
+                            let o = SkinOptions::default();
+                            if typed == 0 {
+                                b.skin_vertex_buffer(
+                                    &c.palette,
+                                    &quantised.view(),
+                                    &input,
+                                    &mut out,
+                                    o,
+                                )
+                            } else {
+                                b.skin_vertex_buffer(
+                                    &c.palette,
+                                    &native.view(),
+                                    &input,
+                                    &mut out,
+                                    o,
+                                )
+                            }
+                            .unwrap();
+                            let what = format!("{b} n={n} {layout:?} native={typed}");
+                            let f = |v: &[u8], at: usize| {
+                                f32::from_ne_bytes(v[at..at + 4].try_into().unwrap()).to_bits()
+                            };
+                            let mut written = vec![false; stride];
+                            for (a, o) in offsets.iter().enumerate() {
+                                if let Some(o) = o {
+                                    written[*o..o + size(a)].fill(true);
+                                }
+                            }
+                            for (v, vertex) in bytes.chunks_exact(stride).enumerate() {
+                                let read = |o: usize, k: usize| -> Vec<u32> {
+                                    (0..k).map(|e| f(vertex, o + 4 * e)).collect()
+                                };
+                                let bits = |x: &[f32]| -> Vec<u32> {
+                                    x.iter().map(|x| x.to_bits()).collect()
+                                };
+                                assert_eq!(
+                                    read(layout.position, 3),
+                                    bits(&want.pos[v].to_array()),
+                                    "{what} v={v} position"
+                                );
+                                if let Some(o) = layout.normal {
+                                    assert_eq!(
+                                        read(o, 3),
+                                        bits(&want.nrm[v].to_array()),
+                                        "{what} v={v} normal"
+                                    );
+                                }
+                                if let Some(o) = layout.tangent {
+                                    assert_eq!(
+                                        read(o, 4),
+                                        bits(&want.tan[v]),
+                                        "{what} v={v} tangent"
+                                    );
+                                }
+                                for (at, &w) in written.iter().enumerate() {
+                                    if !w {
+                                        assert_eq!(
+                                            vertex[at], 0xC3,
+                                            "{what} v={v}: byte {at} written"
+                                        );
+                                    }
+                                }
+                            }
+                            assert_eq!(bits_box(bounds), bits_box(want.bounds), "{what} box");
+                        }
+                    }
+                }
+            }
+
+            // glam values out, Vec3A (staged through the stack) and Vec3 (in place), with
+            // every stream: the planar bits.
+            let want = &wants[1];
+            let wide: Vec<Vec3A> = c.pos.iter().map(|&v| v.into()).collect();
+            let wide_n: Vec<Vec3A> = c.nrm.iter().map(|&v| v.into()).collect();
+            let (mut p, mut nr, mut t) =
+                (vec![Vec3A::NAN; n], vec![Vec3A::NAN; n], vec![Vec4::NAN; n]);
+            let mut bounds = Aabb::EMPTY;
+            let input_a = AosInput::new(&wide).with_normals(&wide_n).with_tangents(&c.tan);
+            let mut out = AosOutput::new(&mut p)
+                .with_normals(&mut nr)
+                .with_tangents(&mut t)
+                .with_bounds(&mut bounds);
+            b.skin_aos(&c.palette, &native.view(), &input_a, &mut out, SkinOptions::default())
+                .unwrap();
+            let narrow = |v: &[Vec3A]| -> Vec<Vec3> { v.iter().map(|&v| v.into()).collect() };
+            assert_eq!(bits3(&narrow(&p)), bits3(&want.pos), "{b} n={n} Vec3A positions");
+            assert_eq!(bits3(&narrow(&nr)), bits3(&want.nrm), "{b} n={n} Vec3A normals");
+            let tb: Vec<[u32; 4]> = t.iter().map(|v| v.to_array().map(f32::to_bits)).collect();
+            let wb: Vec<[u32; 4]> = want.tan.iter().map(|v| v.map(f32::to_bits)).collect();
+            assert_eq!(tb, wb, "{b} n={n} Vec3A tangents");
+            assert_eq!(bits_box(bounds), bits_box(want.bounds), "{b} n={n} Vec3A box");
+        }
+    }
+}
+
+/// Every ordering of `items`, appended to `out`.
+fn permutations(items: &[usize], prefix: &mut Vec<usize>, out: &mut Vec<Vec<usize>>) {
+    if items.is_empty() {
+        out.push(prefix.clone());
+        return;
+    }
+    for i in 0..items.len() {
+        let mut rest = items.to_vec();
+        let x = rest.remove(i);
+        prefix.push(x);
+        permutations(&rest, prefix, out);
+        prefix.pop();
+    }
+}

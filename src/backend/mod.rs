@@ -29,23 +29,24 @@ use crate::kernel::{COMPACT_SLOTS, group_count};
 use crate::palette::PaletteRef;
 use crate::streams::{JointIndex, Weight};
 
-/// A backend's monomorphised entry point: `call::<…, K, N, T>` runs the kernel for K
-/// slots with normals (N) and tangents (T) fixed at compile time. Renormalisation is one
-/// predicted branch per block, not a type parameter: it halves the instances compiled.
+/// A backend's monomorphised entry point: `call::<…, K, N, T, R>` runs the kernel for K
+/// slots with normals (N) and tangents (T) fixed at compile time, writing planes or
+/// (R) records ([`Job::records`]). Renormalisation is one predicted branch per block,
+/// not a type parameter: it halves the instances compiled.
 pub(crate) trait Entry: Copy {
-    fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool>(
+    fn call<J: JointIndex, W: Weight, const K: usize, const N: bool, const T: bool, const R: bool>(
         self,
         job: &mut Job<'_, J, W>,
     );
 
     /// A compacted job of at most [`COMPACT_SLOTS`] slots ([`run_compact`](crate::kernel::run_compact)).
-    fn call_compact<J: JointIndex, W: Weight, const N: bool, const T: bool>(
+    fn call_compact<J: JointIndex, W: Weight, const N: bool, const T: bool, const R: bool>(
         self,
         job: &mut Job<'_, J, W>,
     );
 
     /// A DQS job, plain or compacted, any slot count ([`run_dq`](crate::kernel::run_dq)).
-    fn call_dq<J: JointIndex, W: Weight, const N: bool, const T: bool>(
+    fn call_dq<J: JointIndex, W: Weight, const N: bool, const T: bool, const R: bool>(
         self,
         job: &mut Job<'_, J, W>,
     );
@@ -54,6 +55,110 @@ pub(crate) trait Entry: Copy {
     /// this backend's lanes: what the staged path of `dispatch` converts quantised
     /// weights with before it runs the `f32` kernels.
     fn dequantize<W: Weight>(self, w: &[W], out: &mut [f32]);
+}
+
+/// A four-float register, as [`put_records`] stores it: whole, as one 8-byte half, or
+/// one lane. Stores move bits only.
+pub(crate) trait Quad: Copy {
+    /// The four floats to `p..p + 16`.
+    ///
+    /// # Safety
+    /// `p` is valid for writing 16 bytes (any alignment).
+    unsafe fn put4(self, p: *mut u8);
+    /// Lanes 0–1 (`HI` false) or 2–3 to `p..p + 8`.
+    ///
+    /// # Safety
+    /// `p` is valid for writing 8 bytes (any alignment).
+    unsafe fn put2<const HI: bool>(self, p: *mut u8);
+    /// Lane `LANE` to `p..p + 4`.
+    ///
+    /// # Safety
+    /// `p` is valid for writing 4 bytes (any alignment).
+    unsafe fn put1<const LANE: usize>(self, p: *mut u8);
+}
+
+/// [`crate::lanes::Simd::put_records`] for the SIMD backends, written once over 128-bit
+/// chunks: `Q` chunks of four lanes per register (`chunk(v, q)` is lanes `4q..4q + 4` of
+/// `v`), `transpose` the backend's in-lane 4×4 transpose and `unpack` its in-lane
+/// interleave of two registers' low and high pairs (`unpacklo`/`unpackhi`, `zip1`/`zip2`).
+/// Four columns at a time are transposed into whole 16-byte records, two into 8-byte
+/// halves, a last one stored lane by lane: every store writes inside one record's first
+/// `4·C` bytes. One bounds check per call; shuffles and stores move bits only.
+#[cfg_attr(
+    not(any(
+        target_arch = "x86_64",
+        target_arch = "aarch64",
+        all(target_arch = "wasm32", target_feature = "simd128"),
+        feature = "nightly"
+    )),
+    allow(dead_code)
+)]
+#[inline(always)]
+pub(crate) fn put_records<V: Copy, X: Quad, const C: usize, const Q: usize>(
+    cols: &[V; C],
+    dst: &mut [u8],
+    stride: usize,
+    transpose: impl Fn(V, V, V, V) -> [V; 4],
+    unpack: impl Fn(V, V) -> (V, V),
+    chunk: impl Fn(V, usize) -> X,
+) {
+    crate::lanes::check_records(4 * Q, C, dst.len(), stride);
+    let p = dst.as_mut_ptr();
+    // Record `k`, float `f`: inside `dst` for `k < 4·Q`, `f < C` (checked above).
+    let at = |k: usize, f: usize| p.wrapping_add(k * stride + 4 * f);
+    // Packed three-float records (`[Vec3]`, a positions-only buffer) with the next
+    // vertex's record in `dst`: one 16-byte store per record, in vertex order, each
+    // spilling into the next record's first float, which the next store (or the kernel's
+    // next block) overwrites (`Simd::put_records`).
+    if C == 3 && stride == 12 && dst.len() >= (4 * Q - 1) * stride + 16 {
+        let r = transpose(cols[0], cols[1], cols[2], cols[2]);
+        for q in 0..Q {
+            for (i, &r) in r.iter().enumerate() {
+                // SAFETY: 16 bytes from record `4q + i ≤ 4Q − 1`: inside `dst` (checked
+                // just above).
+                unsafe { chunk(r, q).put4(at(4 * q + i, 0)) };
+            }
+        }
+        return;
+    }
+    let mut f = 0;
+    while f + 4 <= C {
+        let r = transpose(cols[f], cols[f + 1], cols[f + 2], cols[f + 3]);
+        for q in 0..Q {
+            for (i, &r) in r.iter().enumerate() {
+                // SAFETY: 16 bytes at float `f ≤ C − 4` of record `4q + i < 4·Q`: inside
+                // `dst` (`check_records`).
+                unsafe { chunk(r, q).put4(at(4 * q + i, f)) };
+            }
+        }
+        f += 4;
+    }
+    if C - f >= 2 {
+        let (lo, hi) = unpack(cols[f], cols[f + 1]);
+        for q in 0..Q {
+            let (l, h) = (chunk(lo, q), chunk(hi, q));
+            // SAFETY: 8 bytes at float `f ≤ C − 2` of records `4q..4q + 4`: inside `dst`.
+            unsafe {
+                l.put2::<false>(at(4 * q, f));
+                l.put2::<true>(at(4 * q + 1, f));
+                h.put2::<false>(at(4 * q + 2, f));
+                h.put2::<true>(at(4 * q + 3, f));
+            }
+        }
+        f += 2;
+    }
+    if C - f == 1 {
+        for q in 0..Q {
+            let c = chunk(cols[f], q);
+            // SAFETY: 4 bytes at float `f = C − 1` of records `4q..4q + 4`: inside `dst`.
+            unsafe {
+                c.put1::<0>(at(4 * q, f));
+                c.put1::<1>(at(4 * q + 1, f));
+                c.put1::<2>(at(4 * q + 2, f));
+                c.put1::<3>(at(4 * q + 3, f));
+            }
+        }
+    }
 }
 
 /// Runs a job: a plain one through the instance for its slot count and streams (one
@@ -112,13 +217,17 @@ fn select_plain<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W
     // `streams!(call, K)`, `streams!(call_compact)` or `streams!(call_dq)`: the instance
     // for the job's streams
     // (positions; with normals; with normals and tangents).
+    // With records output (`job.records`), the records instance of the same.
     macro_rules! streams {
         ($f:ident $(, $k:literal)?) => {
-            match (job.nrm.is_some(), job.tan.is_some()) {
+            match (job.nrm.is_some(), job.tan.is_some(), job.records.is_some()) {
                 // Tangents without normals were made normals above.
-                (false, _) => e.$f::<J, W, $($k,)? false, false>(job),
-                (true, false) => e.$f::<J, W, $($k,)? true, false>(job),
-                (true, true) => e.$f::<J, W, $($k,)? true, true>(job),
+                (false, _, false) => e.$f::<J, W, $($k,)? false, false, false>(job),
+                (true, false, false) => e.$f::<J, W, $($k,)? true, false, false>(job),
+                (true, true, false) => e.$f::<J, W, $($k,)? true, true, false>(job),
+                (false, _, true) => e.$f::<J, W, $($k,)? false, false, true>(job),
+                (true, false, true) => e.$f::<J, W, $($k,)? true, false, true>(job),
+                (true, true, true) => e.$f::<J, W, $($k,)? true, true, true>(job),
             }
         };
     }
@@ -145,13 +254,24 @@ fn select_plain<E: Entry, J: JointIndex, W: Weight>(e: E, job: &mut Job<'_, J, W
 /// Runs a job with tangents but no normals through the normals instance: the contract
 /// transforms tangent xyz exactly as it transforms normals (steps 4 and 5: the same sums,
 /// the same renormalisation), so the tangent planes go in as normals, and w, which the
-/// contract copies, is copied here. The bits are the same, and no positions+tangents
-/// instance is compiled: a quarter of every backend's kernel code (ARCHITECTURE.md,
-/// measured alternatives).
+/// contract copies, is copied here (with records output, by the kernel: `Records::tw`).
+/// The bits are the same, and no positions+tangents instance is compiled: a quarter of
+/// every backend's kernel code (ARCHITECTURE.md, measured alternatives).
 fn tangents_as_normals<'a, J: JointIndex, W: Weight>(
     job: &mut Job<'a, J, W>,
     run: impl FnOnce(&mut Job<'a, J, W>),
 ) {
+    if let Some(rec) = &mut job.records {
+        let Some([tx, ty, tz, tw]) = job.tan.take() else { return };
+        rec.tw = tw;
+        job.nrm = Some([tx, ty, tz]);
+        run(job);
+        job.nrm = None;
+        if let Some(rec) = &mut job.records {
+            rec.tw = &[];
+        }
+        return;
+    }
     let (Some([tx, ty, tz, tw]), Some([ox, oy, oz, ow])) = (job.tan.take(), job.out_tan.take())
     else {
         return;
@@ -178,31 +298,31 @@ macro_rules! token_entry {
     ($token:ty, tail: $tail:expr, target_feature: $f:literal) => {
         impl $crate::backend::Entry for $token {
             #[inline]
-            fn call<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const K: usize, const N: bool, const T: bool>(
+            fn call<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const K: usize, const N: bool, const T: bool, const R: bool>(
                 self,
                 job: &mut $crate::job::Job<'_, J, W>,
             ) {
                 // SAFETY: a token exists only when its `new` saw the instruction set (its
                 // field is private), so the CPU can run `entry`'s target features.
-                unsafe { entry::<J, W, K, N, T>(self, job) }
+                unsafe { entry::<J, W, K, N, T, R>(self, job) }
             }
 
             #[inline]
-            fn call_compact<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const N: bool, const T: bool>(
+            fn call_compact<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const N: bool, const T: bool, const R: bool>(
                 self,
                 job: &mut $crate::job::Job<'_, J, W>,
             ) {
                 // SAFETY: as for `call`.
-                unsafe { entry_compact::<J, W, N, T>(self, job) }
+                unsafe { entry_compact::<J, W, N, T, R>(self, job) }
             }
 
             #[inline]
-            fn call_dq<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const N: bool, const T: bool>(
+            fn call_dq<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const N: bool, const T: bool, const R: bool>(
                 self,
                 job: &mut $crate::job::Job<'_, J, W>,
             ) {
                 // SAFETY: as for `call`.
-                unsafe { entry_dq::<J, W, N, T>(self, job) }
+                unsafe { entry_dq::<J, W, N, T, R>(self, job) }
             }
 
             #[inline]
@@ -216,27 +336,27 @@ macro_rules! token_entry {
     ($token:ty, tail: $tail:expr) => {
         impl $crate::backend::Entry for $token {
             #[inline]
-            fn call<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const K: usize, const N: bool, const T: bool>(
+            fn call<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const K: usize, const N: bool, const T: bool, const R: bool>(
                 self,
                 job: &mut $crate::job::Job<'_, J, W>,
             ) {
-                entry::<J, W, K, N, T>(self, job);
+                entry::<J, W, K, N, T, R>(self, job);
             }
 
             #[inline]
-            fn call_compact<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const N: bool, const T: bool>(
+            fn call_compact<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const N: bool, const T: bool, const R: bool>(
                 self,
                 job: &mut $crate::job::Job<'_, J, W>,
             ) {
-                entry_compact::<J, W, N, T>(self, job);
+                entry_compact::<J, W, N, T, R>(self, job);
             }
 
             #[inline]
-            fn call_dq<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const N: bool, const T: bool>(
+            fn call_dq<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const N: bool, const T: bool, const R: bool>(
                 self,
                 job: &mut $crate::job::Job<'_, J, W>,
             ) {
-                entry_dq::<J, W, N, T>(self, job);
+                entry_dq::<J, W, N, T, R>(self, job);
             }
 
             #[inline]
@@ -257,29 +377,29 @@ macro_rules! token_entry {
 
         /// The kernel instance for K slots and the streams N (normals), T (tangents).
         $(#[$attr])?
-        fn entry<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const K: usize, const N: bool, const T: bool>(
+        fn entry<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const K: usize, const N: bool, const T: bool, const R: bool>(
             s: $token,
             job: &mut $crate::job::Job<'_, J, W>,
         ) {
-            $crate::kernel::run::<$token, J, W, K, N, T>(s, job, $tail);
+            $crate::kernel::run::<$token, J, W, K, N, T, R>(s, job, $tail);
         }
 
         /// The compacted-job instance ([`crate::kernel::run_compact`]).
         $(#[$attr])?
-        fn entry_compact<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const N: bool, const T: bool>(
+        fn entry_compact<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const N: bool, const T: bool, const R: bool>(
             s: $token,
             job: &mut $crate::job::Job<'_, J, W>,
         ) {
-            $crate::kernel::run_compact::<$token, J, W, N, T>(s, job, $tail);
+            $crate::kernel::run_compact::<$token, J, W, N, T, R>(s, job, $tail);
         }
 
         /// The DQS instance ([`crate::kernel::run_dq`]).
         $(#[$attr])?
-        fn entry_dq<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const N: bool, const T: bool>(
+        fn entry_dq<J: $crate::streams::JointIndex, W: $crate::streams::Weight, const N: bool, const T: bool, const R: bool>(
             s: $token,
             job: &mut $crate::job::Job<'_, J, W>,
         ) {
-            $crate::kernel::run_dq::<$token, J, W, N, T>(s, job, $tail);
+            $crate::kernel::run_dq::<$token, J, W, N, T, R>(s, job, $tail);
         }
 
         /// Weights as `f32` with this backend's lanes ([`crate::kernel::dequantize`]).

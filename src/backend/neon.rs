@@ -205,11 +205,54 @@ impl Simd for Neon {
         [r[0], r[1], r[2], r[3], d[0], d[1], d[2], d[3]]
     }
     #[inline(always)]
+    fn put_records<const C: usize>(self, cols: &[float32x4_t; C], dst: &mut [u8], stride: usize) {
+        crate::backend::put_records::<float32x4_t, float32x4_t, C, 1>(
+            cols,
+            dst,
+            stride,
+            #[inline(always)]
+            |a, b, c, d| transpose4(self, a, b, c, d),
+            #[inline(always)]
+            // SAFETY: `self` proves NEON is available.
+            |a, b| unsafe { (vzip1q_f32(a, b), vzip2q_f32(a, b)) },
+            #[inline(always)]
+            |v, _| v,
+        );
+    }
+    #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> [float32x4_t; 3]) -> [float32x4_t; 12] {
         let m = [f(0), f(1), f(2), f(3)];
         let [c0, c1, c2, c3] = transpose4(self, m[0][0], m[1][0], m[2][0], m[3][0]);
         let [c4, c5, c6, c7] = transpose4(self, m[0][1], m[1][1], m[2][1], m[3][1]);
         let [c8, c9, c10, c11] = transpose4(self, m[0][2], m[1][2], m[2][2], m[3][2]);
         [c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11]
+    }
+}
+
+/// NEON's register as [`crate::backend::put_records`] stores it. Only the `Neon`
+/// backend's entry points, compiled with NEON, reach these stores.
+impl crate::backend::Quad for float32x4_t {
+    #[inline(always)]
+    unsafe fn put4(self, p: *mut u8) {
+        // SAFETY: the caller makes `p` valid for 16 bytes (`st1` has no alignment
+        // requirement); NEON is enabled wherever a `Neon` token exists.
+        unsafe { vst1q_f32(p.cast(), self) }
+    }
+    #[inline(always)]
+    unsafe fn put2<const HI: bool>(self, p: *mut u8) {
+        // SAFETY: the caller makes `p` valid for 8 bytes; as `put4`.
+        unsafe { vst1_f32(p.cast(), if HI { vget_high_f32(self) } else { vget_low_f32(self) }) }
+    }
+    #[inline(always)]
+    unsafe fn put1<const LANE: usize>(self, p: *mut u8) {
+        // SAFETY: the caller makes `p` valid for 4 bytes; as `put4`.
+        unsafe {
+            match LANE {
+                0 => vst1q_lane_f32::<0>(p.cast(), self),
+                1 => vst1q_lane_f32::<1>(p.cast(), self),
+                2 => vst1q_lane_f32::<2>(p.cast(), self),
+                _ => vst1q_lane_f32::<3>(p.cast(), self),
+            }
+        }
     }
 }

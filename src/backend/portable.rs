@@ -56,6 +56,12 @@ fn transpose4(a: F4, b: F4, c: F4, d: F4) -> [F4; 4] {
     ]
 }
 
+/// Lanes 0–3 (`q` 0) or 4–7 of `v`.
+#[inline(always)]
+fn half(v: F8, q: usize) -> F4 {
+    if q == 0 { simd_swizzle!(v, [0, 1, 2, 3]) } else { simd_swizzle!(v, [4, 5, 6, 7]) }
+}
+
 /// `[lo | hi]`: lanes 0–3 from `lo`, 4–7 from `hi`.
 #[inline(always)]
 fn join(lo: F4, hi: F4) -> F8 {
@@ -142,6 +148,28 @@ impl lanes::Simd for Portable {
         [r[0], r[1], r[2], r[3], d[0], d[1], d[2], d[3]]
     }
     #[inline(always)]
+    fn put_records<const C: usize>(self, cols: &[F8; C], dst: &mut [u8], stride: usize) {
+        crate::backend::put_records::<F8, F4, C, 2>(
+            cols,
+            dst,
+            stride,
+            #[inline(always)]
+            |a, b, c, d| {
+                let lo = transpose4(half(a, 0), half(b, 0), half(c, 0), half(d, 0));
+                let hi = transpose4(half(a, 1), half(b, 1), half(c, 1), half(d, 1));
+                [join(lo[0], hi[0]), join(lo[1], hi[1]), join(lo[2], hi[2]), join(lo[3], hi[3])]
+            },
+            #[inline(always)]
+            |a, b| {
+                (
+                    simd_swizzle!(a, b, [0, 8, 1, 9, 4, 12, 5, 13]),
+                    simd_swizzle!(a, b, [2, 10, 3, 11, 6, 14, 7, 15]),
+                )
+            },
+            half,
+        );
+    }
+    #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> [F4; 3]) -> [F8; 12] {
         let m = [f(0), f(1), f(2), f(3), f(4), f(5), f(6), f(7)];
         let mut out = [F8::splat(0.0); 12];
@@ -153,5 +181,25 @@ impl lanes::Simd for Portable {
             }
         }
         out
+    }
+}
+
+/// A `core::simd` quad as [`crate::backend::put_records`] stores it.
+impl crate::backend::Quad for F4 {
+    #[inline(always)]
+    unsafe fn put4(self, p: *mut u8) {
+        // SAFETY: the caller makes `p` valid for 16 bytes; unaligned write.
+        unsafe { p.cast::<[f32; 4]>().write_unaligned(self.to_array()) }
+    }
+    #[inline(always)]
+    unsafe fn put2<const HI: bool>(self, p: *mut u8) {
+        let [a, b, c, d] = self.to_array();
+        // SAFETY: the caller makes `p` valid for 8 bytes; unaligned write.
+        unsafe { p.cast::<[f32; 2]>().write_unaligned(if HI { [c, d] } else { [a, b] }) }
+    }
+    #[inline(always)]
+    unsafe fn put1<const LANE: usize>(self, p: *mut u8) {
+        // SAFETY: the caller makes `p` valid for 4 bytes; unaligned write.
+        unsafe { p.cast::<f32>().write_unaligned(self.to_array()[LANE]) }
     }
 }

@@ -89,6 +89,14 @@ impl Simd for Scalar {
         core::array::from_fn(|e| a[e] + b[e])
     }
     #[inline(always)]
+    fn put_records<const C: usize>(self, cols: &[f32; C], dst: &mut [u8], stride: usize) {
+        crate::lanes::check_records(1, C, dst.len(), stride);
+        // One record: the floats straight from their registers.
+        for (d, c) in dst[..4 * C].chunks_exact_mut(4).zip(cols) {
+            d.copy_from_slice(&c.to_ne_bytes());
+        }
+    }
+    #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> [f32; 12]) -> [f32; 12] {
         f(0)
     }

@@ -171,11 +171,57 @@ impl Simd for Simd128 {
         [r[0], r[1], r[2], r[3], d[0], d[1], d[2], d[3]]
     }
     #[inline(always)]
+    fn put_records<const C: usize>(self, cols: &[v128; C], dst: &mut [u8], stride: usize) {
+        crate::backend::put_records::<v128, v128, C, 1>(
+            cols,
+            dst,
+            stride,
+            transpose4,
+            #[inline(always)]
+            |a, b| (u32x4_shuffle::<0, 4, 1, 5>(a, b), u32x4_shuffle::<2, 6, 3, 7>(a, b)),
+            #[inline(always)]
+            |v, _| v,
+        );
+    }
+    #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> [v128; 3]) -> [v128; 12] {
         let m = [f(0), f(1), f(2), f(3)];
         let [c0, c1, c2, c3] = transpose4(m[0][0], m[1][0], m[2][0], m[3][0]);
         let [c4, c5, c6, c7] = transpose4(m[0][1], m[1][1], m[2][1], m[3][1]);
         let [c8, c9, c10, c11] = transpose4(m[0][2], m[1][2], m[2][2], m[3][2]);
         [c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11]
+    }
+}
+
+/// simd128's register as [`crate::backend::put_records`] stores it.
+impl crate::backend::Quad for v128 {
+    #[inline(always)]
+    unsafe fn put4(self, p: *mut u8) {
+        // SAFETY: the caller makes `p` valid for 16 bytes (wasm stores need no
+        // alignment); simd128 is on for the whole build.
+        unsafe { v128_store(p.cast(), self) }
+    }
+    #[inline(always)]
+    unsafe fn put2<const HI: bool>(self, p: *mut u8) {
+        // SAFETY: the caller makes `p` valid for 8 bytes; as `put4`.
+        unsafe {
+            if HI {
+                v128_store64_lane::<1>(self, p.cast())
+            } else {
+                v128_store64_lane::<0>(self, p.cast())
+            }
+        }
+    }
+    #[inline(always)]
+    unsafe fn put1<const LANE: usize>(self, p: *mut u8) {
+        // SAFETY: the caller makes `p` valid for 4 bytes; as `put4`.
+        unsafe {
+            match LANE {
+                0 => v128_store32_lane::<0>(self, p.cast()),
+                1 => v128_store32_lane::<1>(self, p.cast()),
+                2 => v128_store32_lane::<2>(self, p.cast()),
+                _ => v128_store32_lane::<3>(self, p.cast()),
+            }
+        }
     }
 }

@@ -286,6 +286,24 @@ impl Simd for Avx2 {
         transpose_paired(self, [v0, v1, v2, v3, v4, v5, v6, v7], [p0, p1, p2, p3])
     }
     #[inline(always)]
+    fn put_records<const C: usize>(self, cols: &[__m256; C], dst: &mut [u8], stride: usize) {
+        crate::backend::put_records::<__m256, __m128, C, 2>(
+            cols,
+            dst,
+            stride,
+            #[inline(always)]
+            |a, b, c, d| transpose4x2(self, a, b, c, d),
+            #[inline(always)]
+            // SAFETY: `self` is a token, which exists only when the CPU has AVX2.
+            |a, b| unsafe { (_mm256_unpacklo_ps(a, b), _mm256_unpackhi_ps(a, b)) },
+            #[inline(always)]
+            // SAFETY: as above.
+            |v, q| unsafe {
+                if q == 0 { _mm256_castps256_ps128(v) } else { _mm256_extractf128_ps::<1>(v) }
+            },
+        );
+    }
+    #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> (__m256, __m128)) -> [__m256; 12] {
         // Vertices are blended in the order 0, 4, 1, 5, 2, 6, 3, 7 and each row 2 is
         // paired with its partner's as soon as both exist, so at most twelve registers

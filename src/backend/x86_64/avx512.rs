@@ -205,6 +205,29 @@ impl Simd for Avx512 {
         )
     }
     #[inline(always)]
+    fn put_records<const C: usize>(self, cols: &[__m512; C], dst: &mut [u8], stride: usize) {
+        crate::backend::put_records::<__m512, __m128, C, 4>(
+            cols,
+            dst,
+            stride,
+            #[inline(always)]
+            |a, b, c, d| transpose4x4(self, a, b, c, d),
+            #[inline(always)]
+            // SAFETY: `self` is a token, which exists only when the CPU has AVX-512F.
+            |a, b| unsafe { (_mm512_unpacklo_ps(a, b), _mm512_unpackhi_ps(a, b)) },
+            #[inline(always)]
+            // SAFETY: as above.
+            |v, q| unsafe {
+                match q {
+                    0 => _mm512_castps512_ps128(v),
+                    1 => _mm512_extractf32x4_ps::<1>(v),
+                    2 => _mm512_extractf32x4_ps::<2>(v),
+                    _ => _mm512_extractf32x4_ps::<3>(v),
+                }
+            },
+        );
+    }
+    #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> __m512) -> [__m512; 12] {
         let m = [
             f(0),

@@ -11,6 +11,8 @@ pub(crate) use avx2::Avx2;
 pub(crate) use avx512::Avx512;
 pub(crate) use sse2::Sse2;
 
+use core::arch::x86_64::*;
+
 use crate::lanes::{Gather, Simd};
 use crate::palette::PaletteEntry;
 use crate::streams::JointIndex;
@@ -99,3 +101,33 @@ macro_rules! x86_token {
     };
 }
 pub(crate) use x86_token;
+
+/// x86's 128-bit register as [`crate::backend::put_records`] stores it.
+impl crate::backend::Quad for __m128 {
+    #[inline(always)]
+    unsafe fn put4(self, p: *mut u8) {
+        // SAFETY: the caller makes `p` valid for 16 bytes; SSE is x86_64's baseline.
+        unsafe { _mm_storeu_ps(p.cast(), self) }
+    }
+    #[inline(always)]
+    unsafe fn put2<const HI: bool>(self, p: *mut u8) {
+        // SAFETY: the caller makes `p` valid for 8 bytes; SSE2 is x86_64's baseline.
+        unsafe {
+            let v = _mm_castps_pd(self);
+            if HI { _mm_storeh_pd(p.cast(), v) } else { _mm_storel_pd(p.cast(), v) }
+        }
+    }
+    #[inline(always)]
+    unsafe fn put1<const LANE: usize>(self, p: *mut u8) {
+        // SAFETY: the caller makes `p` valid for 4 bytes; SSE is x86_64's baseline.
+        unsafe {
+            let v = match LANE {
+                0 => self,
+                1 => _mm_shuffle_ps::<0x55>(self, self),
+                2 => _mm_movehl_ps(self, self),
+                _ => _mm_shuffle_ps::<0xFF>(self, self),
+            };
+            _mm_store_ss(p.cast(), v)
+        }
+    }
+}

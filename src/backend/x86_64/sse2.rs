@@ -172,6 +172,20 @@ impl Simd for Sse2 {
         )
     }
     #[inline(always)]
+    fn put_records<const C: usize>(self, cols: &[__m128; C], dst: &mut [u8], stride: usize) {
+        crate::backend::put_records::<__m128, __m128, C, 1>(
+            cols,
+            dst,
+            stride,
+            transpose4,
+            #[inline(always)]
+            // SAFETY: SSE is part of the x86_64 baseline.
+            |a, b| unsafe { (_mm_unpacklo_ps(a, b), _mm_unpackhi_ps(a, b)) },
+            #[inline(always)]
+            |v, _| v,
+        );
+    }
+    #[inline(always)]
     fn transpose(self, mut f: impl FnMut(usize) -> [__m128; 3]) -> [__m128; 12] {
         let m = [f(0), f(1), f(2), f(3)];
         let [c0, c1, c2, c3] = transpose4(m[0][0], m[1][0], m[2][0], m[3][0]);
