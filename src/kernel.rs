@@ -527,6 +527,37 @@ fn dq_blocks<S: Simd, J: JointIndex, W: Weight, const N: bool, const T: bool, co
     );
 }
 
+/// A block loop's input planes re-sliced to `end` (the streams the instance reads; the
+/// others empty): the loop condition then proves every block's range in bounds. A macro
+/// shared by [`blocks`] and [`record_blocks`], not a helper function: as a function it
+/// changed the planar instances' code (AVX-512 P+N 0.96–0.97×, ARCHITECTURE.md).
+macro_rules! inputs_to {
+    ($p:expr, $end:expr) => {
+        (
+            $p.pos.map(|q| &q[..$end]),
+            if N { $p.nrm.map(|q| &q[..$end]) } else { [&[][..]; 3] },
+            if T { $p.tan.map(|q| &q[..$end]) } else { [&[][..]; 4] },
+        )
+    };
+}
+
+/// Block `r`'s slices of the planes of [`inputs_to!`] (a macro for the same reason).
+macro_rules! block_of {
+    ($input:expr, $r:expr) => {{
+        let ([px, py, pz], [nx, ny, nz], [tx, ty, tz, tw]) = $input;
+        let r = $r;
+        (
+            [&px[r.clone()], &py[r.clone()], &pz[r.clone()]],
+            if N { [&nx[r.clone()], &ny[r.clone()], &nz[r.clone()]] } else { [&[][..]; 3] },
+            if T {
+                [&tx[r.clone()], &ty[r.clone()], &tz[r.clone()], &tw[r.clone()]]
+            } else {
+                [&[][..]; 4]
+            },
+        )
+    }};
+}
+
 /// Runs `body` on every full block `at..end` (`end − at` a multiple of `S::LANES`) with
 /// the block's range and its input and output planes.
 #[inline(always)]
@@ -542,9 +573,7 @@ fn blocks<S: Simd, J, W, const N: bool, const T: bool, const R: bool>(
     // Each plane re-sliced to `end`: the loop condition then proves every block's range
     // in bounds, and the per-block checks go.
     let l = S::LANES;
-    let [px, py, pz] = p.pos.map(|q| &q[..end]);
-    let [nx, ny, nz] = if N { p.nrm.map(|q| &q[..end]) } else { [&[][..]; 3] };
-    let [tx, ty, tz, tw] = if T { p.tan.map(|q| &q[..end]) } else { [&[][..]; 4] };
+    let input = inputs_to!(p, end);
     let [opx, opy, opz] = p.out_pos.each_mut().map(|q| &mut q[..end]);
     let [onx, ony, onz]: [&mut [f32]; 3] =
         if N { p.out_nrm.each_mut().map(|q| &mut q[..end]) } else { [&mut [], &mut [], &mut []] };
@@ -555,14 +584,11 @@ fn blocks<S: Simd, J, W, const N: bool, const T: bool, const R: bool>(
     };
     while at + l <= end {
         let r = at..at + l;
+        let (pos, nrm, tan) = block_of!(input, r.clone());
         let mut io = Io {
-            pos: [&px[r.clone()], &py[r.clone()], &pz[r.clone()]],
-            nrm: if N { [&nx[r.clone()], &ny[r.clone()], &nz[r.clone()]] } else { [&[]; 3] },
-            tan: if T {
-                [&tx[r.clone()], &ty[r.clone()], &tz[r.clone()], &tw[r.clone()]]
-            } else {
-                [&[]; 4]
-            },
+            pos,
+            nrm,
+            tan,
             out_pos: [&mut opx[r.clone()], &mut opy[r.clone()], &mut opz[r.clone()]],
             out_nrm: if N {
                 [&mut onx[r.clone()], &mut ony[r.clone()], &mut onz[r.clone()]]
@@ -591,20 +617,15 @@ fn record_blocks<S: Simd, J, W, const N: bool, const T: bool>(
     mut body: impl FnMut(core::ops::Range<usize>, &mut Io<'_, '_>),
 ) {
     let l = S::LANES;
-    let [px, py, pz] = p.pos.map(|q| &q[..end]);
-    let [nx, ny, nz] = if N { p.nrm.map(|q| &q[..end]) } else { [&[][..]; 3] };
-    let [tx, ty, tz, tw] = if T { p.tan.map(|q| &q[..end]) } else { [&[][..]; 4] };
+    let input = inputs_to!(p, end);
     let Some(rec) = &mut p.rec else { return };
     while at + l <= end {
         let r = at..at + l;
+        let (pos, nrm, tan) = block_of!(input, r.clone());
         let mut io = Io {
-            pos: [&px[r.clone()], &py[r.clone()], &pz[r.clone()]],
-            nrm: if N { [&nx[r.clone()], &ny[r.clone()], &nz[r.clone()]] } else { [&[]; 3] },
-            tan: if T {
-                [&tx[r.clone()], &ty[r.clone()], &tz[r.clone()], &tw[r.clone()]]
-            } else {
-                [&[]; 4]
-            },
+            pos,
+            nrm,
+            tan,
             out_pos: [&mut [], &mut [], &mut []],
             out_nrm: [&mut [], &mut [], &mut []],
             out_tan: [&mut [], &mut [], &mut [], &mut []],

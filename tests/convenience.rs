@@ -453,12 +453,12 @@ fn backend_names_parse_and_unknown_names_are_kept() {
 
 /// Planar `skin` (or `skin_compact`) with the streams `(normals, tangents)` asks for:
 /// positions, normals, tangents (empty when off) and the box.
-fn planar_streams<P: PaletteEntry>(
+fn planar_streams<P: PaletteEntry, J: JointIndex, W: Weight>(
     c: &Case,
     b: Backend,
     palette: &[P],
-    infl: &Influences<'_, u8, Unorm8>,
-    compact: Option<&CompactInfluences<'_, u8, Unorm8>>,
+    infl: &Influences<'_, J, W>,
+    compact: Option<&CompactInfluences<'_, J, W>>,
     (normals, tangents): (bool, bool),
     o: SkinOptions,
 ) -> Planar {
@@ -609,22 +609,7 @@ fn planar_any<J: JointIndex, W: Weight>(
     b: Backend,
     infl: &Influences<'_, J, W>,
 ) -> Planar {
-    let (p, n, t) = (
-        Vec3Buffer::from_vec3(&c.pos),
-        Vec3Buffer::from_vec3(&c.nrm),
-        Vec4Buffer::from_vec4(&c.tan),
-    );
-    let len = c.pos.len();
-    let (mut op, mut on, mut ot) =
-        (Vec3Buffer::zeroed(len), Vec3Buffer::zeroed(len), Vec4Buffer::zeroed(len));
-    let mut bounds = Aabb::EMPTY;
-    let input = SkinInput::new(p.planes()).with_normals(n.planes()).with_tangents(t.planes());
-    let mut output = SkinOutput::new(op.planes_mut())
-        .with_normals(on.planes_mut())
-        .with_tangents(ot.planes_mut())
-        .with_bounds(&mut bounds);
-    b.skin(&c.palette, infl, &input, &mut output, SkinOptions::default()).unwrap();
-    Planar { pos: op.to_vec3(), nrm: on.to_vec3(), tan: ot.to_interleaved(), bounds }
+    planar_streams(c, b, &c.palette, infl, None, (true, true), SkinOptions::default())
 }
 
 /// Every arrangement of the skinned attributes within a vertex: each order of the

@@ -9,6 +9,24 @@
 //! holds. Each backend's `#[target_feature]` entry point is the one function the kernel
 //! is inlined into for that instruction set.
 
+/// Items only the SIMD backends use (the scalar backend's tail entry, the shared record
+/// stores), allowed to be dead code in builds without any SIMD backend.
+macro_rules! simd_only {
+    ($($item:item)*) => {$(
+        #[cfg_attr(
+            not(any(
+                target_arch = "x86_64",
+                target_arch = "aarch64",
+                all(target_arch = "wasm32", target_feature = "simd128"),
+                feature = "nightly"
+            )),
+            expect(dead_code, reason = "only the SIMD backends use it")
+        )]
+        $item
+    )*};
+}
+pub(crate) use simd_only;
+
 pub(crate) mod scalar;
 
 #[cfg(target_arch = "x86_64")]
@@ -77,6 +95,7 @@ pub(crate) trait Quad: Copy {
     unsafe fn put1<const LANE: usize>(self, p: *mut u8);
 }
 
+simd_only! {
 /// [`crate::lanes::Simd::put_records`] for the SIMD backends, written once over 128-bit
 /// chunks: `Q` chunks of four lanes per register (`chunk(v, q)` is lanes `4q..4q + 4` of
 /// `v`), `transpose` the backend's in-lane 4×4 transpose and `unpack` its in-lane
@@ -84,15 +103,6 @@ pub(crate) trait Quad: Copy {
 /// Four columns at a time are transposed into whole 16-byte records, two into 8-byte
 /// halves, a last one stored lane by lane: every store writes inside one record's first
 /// `4·C` bytes. One bounds check per call; shuffles and stores move bits only.
-#[cfg_attr(
-    not(any(
-        target_arch = "x86_64",
-        target_arch = "aarch64",
-        all(target_arch = "wasm32", target_feature = "simd128"),
-        feature = "nightly"
-    )),
-    allow(dead_code)
-)]
 #[inline(always)]
 pub(crate) fn put_records<V: Copy, X: Quad, const C: usize, const Q: usize>(
     cols: &[V; C],
@@ -159,6 +169,7 @@ pub(crate) fn put_records<V: Copy, X: Quad, const C: usize, const Q: usize>(
             }
         }
     }
+}
 }
 
 /// Runs a job: a plain one through the instance for its slot count and streams (one

@@ -14,20 +14,13 @@ pub(crate) struct Scalar;
 // One lane: no partial block, so no tail.
 crate::backend::token_entry!(Scalar, tail: |_| {});
 
+crate::backend::simd_only! {
 /// The partial last block of a SIMD backend's job, handed over as a plain job (for a
 /// compacted job, with its group's slot count): this backend's instance for that slot
 /// count and those streams, which computes the same bits (the contract).
-#[cfg_attr(
-    not(any(
-        target_arch = "x86_64",
-        target_arch = "aarch64",
-        all(target_arch = "wasm32", target_feature = "simd128"),
-        feature = "nightly"
-    )),
-    expect(dead_code, reason = "only the SIMD backends have a partial block")
-)]
 pub(crate) fn tail<J: JointIndex, W: Weight>(job: &mut Job<'_, J, W>) {
     crate::backend::select(Scalar, job);
+}
 }
 
 impl Simd for Scalar {
