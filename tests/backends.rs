@@ -480,7 +480,8 @@ impl<J: TestJoint, W: TestWeight> Inputs<J, W> {
             attrs.push((2, 16));
         }
         let o = c.out_offsets;
-        // One of the orders of the attributes, and 0 or 4 bytes around each.
+        // One of the orders of the attributes, and 0–8 bytes before the first and 0–4
+        // after each (any alignment: records may start at any byte).
         let mut order = attrs.clone();
         let mut pick = o[0];
         for i in (1..order.len()).rev() {
@@ -488,12 +489,12 @@ impl<J: TestJoint, W: TestWeight> Inputs<J, W> {
             pick /= i + 1;
         }
         let mut offsets = [None; 3];
-        let mut at = 4 * (o[1] % 3);
+        let mut at = o[1] % 9;
         for (i, &(a, size)) in order.iter().enumerate() {
             offsets[a] = Some(at);
-            at += size + 4 * (o[2 + i] % 2);
+            at += size + o[2 + i] % 5;
         }
-        let stride = at + 4 * (o[5] % 2);
+        let stride = at + o[5] % 5;
         let layout = VertexLayout {
             stride,
             position: offsets[0].unwrap(),

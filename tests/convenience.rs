@@ -648,7 +648,9 @@ fn vertex_buffer_every_attribute_arrangement_matches_planar() {
                 let mut orders = Vec::new();
                 permutations(set, &mut Vec::new(), &mut orders);
                 for order in &orders {
-                    for (lead, gap, trail) in [(0, 0, 0), (0, 4, 0), (8, 0, 4), (4, 8, 8)] {
+                    for (lead, gap, trail) in
+                        [(0, 0, 0), (0, 4, 0), (8, 0, 4), (4, 8, 8), (1, 0, 3), (3, 2, 1)]
+                    {
                         let mut offsets = [None; 3];
                         let mut at = lead;
                         for &a in order {

@@ -229,30 +229,38 @@ impl Simd for Neon {
     }
 }
 
-/// NEON's register as [`crate::backend::put_records`] stores it. Only the `Neon`
-/// backend's entry points, compiled with NEON, reach these stores.
+/// NEON's register as [`crate::backend::put_records`] stores it: unaligned writes of the
+/// lanes' bits (records may start at any byte; `vst1q_lane_f32` is a typed store that
+/// would need 4-byte alignment). Only the `Neon` backend's entry points, compiled with
+/// NEON, reach these stores.
 impl crate::backend::Quad for float32x4_t {
     #[inline(always)]
     unsafe fn put4(self, p: *mut u8) {
-        // SAFETY: the caller makes `p` valid for 16 bytes (`st1` has no alignment
-        // requirement); NEON is enabled wherever a `Neon` token exists.
-        unsafe { vst1q_f32(p.cast(), self) }
+        // SAFETY: the caller makes `p` valid for 16 bytes; an unaligned write.
+        unsafe { p.cast::<float32x4_t>().write_unaligned(self) }
     }
     #[inline(always)]
     unsafe fn put2<const HI: bool>(self, p: *mut u8) {
-        // SAFETY: the caller makes `p` valid for 8 bytes; as `put4`.
-        unsafe { vst1_f32(p.cast(), if HI { vget_high_f32(self) } else { vget_low_f32(self) }) }
+        // SAFETY: NEON is enabled wherever a `Neon` token exists; the caller makes `p`
+        // valid for 8 bytes, and the write is unaligned.
+        unsafe {
+            let v = vreinterpretq_u64_f32(self);
+            let half = if HI { vgetq_lane_u64::<1>(v) } else { vgetq_lane_u64::<0>(v) };
+            p.cast::<u64>().write_unaligned(half)
+        }
     }
     #[inline(always)]
     unsafe fn put1<const LANE: usize>(self, p: *mut u8) {
-        // SAFETY: the caller makes `p` valid for 4 bytes; as `put4`.
+        // SAFETY: as `put2`, for 4 bytes.
         unsafe {
-            match LANE {
-                0 => vst1q_lane_f32::<0>(p.cast(), self),
-                1 => vst1q_lane_f32::<1>(p.cast(), self),
-                2 => vst1q_lane_f32::<2>(p.cast(), self),
-                _ => vst1q_lane_f32::<3>(p.cast(), self),
-            }
+            let v = vreinterpretq_u32_f32(self);
+            let lane = match LANE {
+                0 => vgetq_lane_u32::<0>(v),
+                1 => vgetq_lane_u32::<1>(v),
+                2 => vgetq_lane_u32::<2>(v),
+                _ => vgetq_lane_u32::<3>(v),
+            };
+            p.cast::<u32>().write_unaligned(lane)
         }
     }
 }

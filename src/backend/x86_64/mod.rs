@@ -102,24 +102,30 @@ macro_rules! x86_token {
 }
 pub(crate) use x86_token;
 
-/// x86's 128-bit register as [`crate::backend::put_records`] stores it.
+/// x86's 128-bit register as [`crate::backend::put_records`] stores it. Every store is
+/// an unaligned write of the lanes' bits (records may start at any byte: the
+/// intrinsics `_mm_storeh_pd` and `_mm_store_ss` are typed stores that would need 8- and
+/// 4-byte alignment); LLVM emits `movups`, `movlps`/`movhps` and `movss` for them.
 impl crate::backend::Quad for __m128 {
     #[inline(always)]
     unsafe fn put4(self, p: *mut u8) {
-        // SAFETY: the caller makes `p` valid for 16 bytes; SSE is x86_64's baseline.
-        unsafe { _mm_storeu_ps(p.cast(), self) }
+        // SAFETY: the caller makes `p` valid for 16 bytes; an unaligned write.
+        unsafe { p.cast::<__m128>().write_unaligned(self) }
     }
     #[inline(always)]
     unsafe fn put2<const HI: bool>(self, p: *mut u8) {
-        // SAFETY: the caller makes `p` valid for 8 bytes; SSE2 is x86_64's baseline.
+        // SAFETY: SSE2 is x86_64's baseline; the caller makes `p` valid for 8 bytes, and
+        // the write is unaligned.
         unsafe {
             let v = _mm_castps_pd(self);
-            if HI { _mm_storeh_pd(p.cast(), v) } else { _mm_storel_pd(p.cast(), v) }
+            let half = _mm_cvtsd_f64(if HI { _mm_unpackhi_pd(v, v) } else { v });
+            p.cast::<f64>().write_unaligned(half)
         }
     }
     #[inline(always)]
     unsafe fn put1<const LANE: usize>(self, p: *mut u8) {
-        // SAFETY: the caller makes `p` valid for 4 bytes; SSE is x86_64's baseline.
+        // SAFETY: SSE is x86_64's baseline; the caller makes `p` valid for 4 bytes, and
+        // the write is unaligned.
         unsafe {
             let v = match LANE {
                 0 => self,
@@ -127,7 +133,7 @@ impl crate::backend::Quad for __m128 {
                 2 => _mm_movehl_ps(self, self),
                 _ => _mm_shuffle_ps::<0xFF>(self, self),
             };
-            _mm_store_ss(p.cast(), v)
+            p.cast::<f32>().write_unaligned(_mm_cvtss_f32(v))
         }
     }
 }
