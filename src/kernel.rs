@@ -48,7 +48,7 @@
 
 use crate::bounds::Aabb;
 use crate::compact::GROUP;
-use crate::job::{Columns, Job, Segment};
+use crate::job::{Columns, Job, Records, Segment};
 use crate::lanes::{Gather, MAX_LANES, Simd};
 use crate::palette::{DualQuat, JointMatrix, PaletteRef};
 use crate::streams::{JointIndex, MAX_INFLUENCES, Weight};
@@ -89,10 +89,7 @@ struct Io<'s, 'a> {
 /// block by block from the positions in registers (the planar path scans its output
 /// planes instead; the lanes see the same vertices in the same order, so the same box).
 struct Rec<'s> {
-    bufs: [&'s mut [u8]; 3],
-    strides: [usize; 3],
-    segments: [Option<Segment>; 3],
-    tw: &'s [f32],
+    out: Records<'s>,
     acc: Option<[[f32; MAX_LANES]; 6]>,
 }
 
@@ -125,11 +122,8 @@ impl<'s, J, W> Planes<'s, J, W> {
         }
         let (out_pos, out_nrm, out_tan, rec) = if R {
             let rec = job.records.as_mut().map(|r| Rec {
-                bufs: r.bufs.each_mut().map(|b| &mut **b),
-                strides: r.strides,
-                segments: r.segments,
-                tw: r.tw,
-                acc: opt.bounds.then_some({
+                out: r.range(0, n),
+                acc: opt.bounds.then(|| {
                     let (lo, hi) = ([f32::INFINITY; MAX_LANES], [f32::NEG_INFINITY; MAX_LANES]);
                     [lo, lo, lo, hi, hi, hi]
                 }),
@@ -885,9 +879,7 @@ fn transform<S: Simd, const N: bool, const T: bool, const R: bool>(
     }
     let (x, y, z) = (s.load(io.pos[0]), s.load(io.pos[1]), s.load(io.pos[2]));
     for r in 0..3 {
-        let row = &c[4 * r..4 * r + 4];
-        let v = s.add(s.add(s.add(s.mul(row[0], x), s.mul(row[1], y)), s.mul(row[2], z)), row[3]);
-        s.store(v, io.out_pos[r]);
+        s.store(position(s, c, r, [x, y, z]), io.out_pos[r]);
     }
     if N {
         let v = [s.load(io.nrm[0]), s.load(io.nrm[1]), s.load(io.nrm[2])];
@@ -919,8 +911,7 @@ fn transform_records<S: Simd, const N: bool, const T: bool>(
     let (x, y, z) = (s.load(io.pos[0]), s.load(io.pos[1]), s.load(io.pos[2]));
     let mut pos = [x; 3];
     for (r, o) in pos.iter_mut().enumerate() {
-        let row = &c[4 * r..4 * r + 4];
-        *o = s.add(s.add(s.add(s.mul(row[0], x), s.mul(row[1], y)), s.mul(row[2], z)), row[3]);
+        *o = position(s, c, r, [x, y, z]);
     }
     let nrm = if N {
         let v = [s.load(io.nrm[0]), s.load(io.nrm[1]), s.load(io.nrm[2])];
@@ -962,8 +953,8 @@ fn emit<S: Simd, const N: bool, const T: bool>(
             s.store(hi, &mut acc[3 + r]);
         }
     }
-    let t = if !T && N && !rec.tw.is_empty() {
-        [n[0], n[1], n[2], s.load(&rec.tw[at..at + l])]
+    let t = if !T && N && !rec.out.tw.is_empty() {
+        [n[0], n[1], n[2], s.load(&rec.out.tw[at..at + l])]
     } else {
         t
     };
@@ -972,7 +963,7 @@ fn emit<S: Simd, const N: bool, const T: bool>(
     // it (they do not depend on the segment) and spilled them all. `N`/`T` guard the
     // arms whose columns the instance computes (validation never asks for others).
     let tangents = N || T;
-    let [by_pos, by_nrm, by_tan] = rec.segments;
+    let [by_pos, by_nrm, by_tan] = rec.out.segments;
     if let Some((seg, d, stride)) = segment(rec, by_pos, at) {
         match seg {
             Columns::Pos => s.put_records(&p, d, stride),
@@ -1010,9 +1001,16 @@ fn segment<'r>(
     at: usize,
 ) -> Option<(Columns, &'r mut [u8], usize)> {
     let seg = seg?;
-    let stride = *rec.strides.get(seg.buf)?;
-    let d = rec.bufs.get_mut(seg.buf)?.get_mut(at * stride + seg.offset..)?;
+    let stride = *rec.out.strides.get(seg.buf)?;
+    let d = rec.out.bufs.get_mut(seg.buf)?.get_mut(at * stride + seg.offset..)?;
     Some((seg.columns, d, stride))
+}
+
+/// Row `r` of the blended matrix applied to a position (step 3 of the contract).
+#[inline(always)]
+fn position<S: Simd>(s: S, c: &[S::F; 12], r: usize, [x, y, z]: [S::F; 3]) -> S::F {
+    let row = &c[4 * r..4 * r + 4];
+    s.add(s.add(s.add(s.mul(row[0], x), s.mul(row[1], y)), s.mul(row[2], z)), row[3])
 }
 
 /// The 3×3 part applied to a direction, then the optional renormalisation.

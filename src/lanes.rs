@@ -177,23 +177,12 @@ pub(crate) trait Simd: Copy {
     /// after the last one (inside `dst`) may be overwritten with anything, since they
     /// belong to the next vertex's record, which the kernel writes later (it writes every
     /// record of `dst`, in vertex order). Panics (before writing) unless
-    /// `dst.len() ≥ (LANES − 1) · stride + 4·C` and `stride ≥ 4·C`: the kernel never
-    /// passes a shorter slice. The default stores each column to the stack and copies
-    /// the floats out one by one; backends override it with shuffles and wide stores
-    /// (moving bits only, so the bytes are the same).
-    #[inline(always)]
-    fn put_records<const C: usize>(self, cols: &[Self::F; C], dst: &mut [u8], stride: usize) {
-        check_records(Self::LANES, C, dst.len(), stride);
-        let mut a = [[0.0f32; MAX_LANES]; C];
-        for (a, &c) in a.iter_mut().zip(cols) {
-            self.store(c, a);
-        }
-        for (i, rec) in dst.chunks_mut(stride).take(Self::LANES).enumerate() {
-            for (d, a) in rec.chunks_exact_mut(4).zip(&a) {
-                d.copy_from_slice(&a[i].to_ne_bytes());
-            }
-        }
-    }
+    /// `dst.len() ≥ (LANES − 1) · stride + 4·C` and `stride ≥ 4·C` ([`check_records`]):
+    /// the kernel never passes a shorter slice. The SIMD backends share
+    /// `backend::put_records` (shuffles and wide stores, moving bits only); there is no
+    /// default, because a column-by-column copy through the stack measured slower than
+    /// the staged path it replaced (ARCHITECTURE.md, measured alternatives).
+    fn put_records<const C: usize>(self, cols: &[Self::F; C], dst: &mut [u8], stride: usize);
 }
 
 /// [`Simd::put_records`]' precondition: `LANES` records of `stride` bytes (the last
