@@ -753,16 +753,16 @@ impl<S: Simd> Boxed<S> {
             return;
         }
         let l = S::LANES;
-        let planes = p.out_pos.each_ref().map(|q| &q[..to]);
-        let mut at = from;
-        while at + l <= to {
-            for (r, q) in planes.iter().enumerate() {
-                let v = s.load(&q[at..at + l]);
-                self.acc[r] = s.min(v, self.acc[r]);
-                self.acc[3 + r] = s.max(v, self.acc[3 + r]);
-            }
-            at += l;
+        let [x, y, z] = p.out_pos.each_ref().map(|q| q.get(from..to).unwrap_or_default());
+        // The accumulators as locals for the pass: kept in `self` they made a chain
+        // through memory (a store and a reloaded store per accumulator and block).
+        let [mut x0, mut y0, mut z0, mut x1, mut y1, mut z1] = self.acc;
+        for ((x, y), z) in x.chunks_exact(l).zip(y.chunks_exact(l)).zip(z.chunks_exact(l)) {
+            let (x, y, z) = (s.load(x), s.load(y), s.load(z));
+            (x0, y0, z0) = (s.min(x, x0), s.min(y, y0), s.min(z, z0));
+            (x1, y1, z1) = (s.max(x, x1), s.max(y, y1), s.max(z, z1));
         }
+        self.acc = [x0, y0, z0, x1, y1, z1];
     }
 
     /// The box of the lanes (lane order, the kernel's `lesser`/`greater` rule).

@@ -13,6 +13,7 @@
 # AB_J8=1: u8 joints with f32 weights (instead of u16 joints).
 # AB_PAIR=1 (with `q`): old runs u16 joints + f32 weights (the u16n weights dequantised),
 # new runs u8 joints + u16n weights: the two type pairs side by side, same bits.
+# AB_BOUNDS=1: both revisions also compute the box of the positions (`with_bounds`).
 # AB_VB=1: both revisions skin into a packed interleaved vertex buffer (`skin_vertex_buffer`,
 # u16 joints and f32 weights) instead of output planes.
 # LAYOUT: staggered (planes 340 bytes apart modulo 4 KiB) or aligned (every plane at

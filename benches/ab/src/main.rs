@@ -136,12 +136,17 @@ macro_rules! engine {
                 if normals {
                     input = input.with_normals(Vec3Planes::new(p(3), p(4), p(5)).unwrap());
                 }
+                let mut bounds = Aabb::EMPTY;
                 let mut output = SkinOutput::new(
                     Vec3PlanesMut::new(&mut o0[..n], &mut o1[..n], &mut o2[..n]).unwrap(),
                 );
                 if normals {
                     output = output
                         .with_normals(Vec3PlanesMut::new(&mut o3[..n], &mut o4[..n], o5).unwrap());
+                }
+                // AB_BOUNDS: both revisions also compute the box of the positions.
+                if std::env::var_os("AB_BOUNDS").is_some() {
+                    output = output.with_bounds(&mut bounds);
                 }
                 if q {
                     let j: Vec<&[u8]> = d.j8.iter().map(|v| &v[..]).collect();
