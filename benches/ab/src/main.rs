@@ -72,8 +72,8 @@ fn data(n: usize, k: usize, aligned: bool, seed: u64) -> Data {
             wf[s_][i] = if s_ < c { r.f() + 0.01 } else { 0.0 };
             s += wf[s_][i];
         }
-        for s_ in 0..k {
-            wf[s_][i] /= s;
+        for w in wf.iter_mut() {
+            w[i] /= s;
         }
     }
     let j8 = j16.iter().map(|v| v.iter().map(|&j| j as u8).collect()).collect();
@@ -222,7 +222,7 @@ macro_rules! engine {
 engine!(new, skinning);
 engine!(old, skinning_old);
 
-fn med(v: &mut Vec<f64>) -> f64 {
+fn med(v: &mut [f64]) -> f64 {
     v.sort_by(|a, b| a.partial_cmp(b).unwrap());
     v[v.len() / 2]
 }
