@@ -455,9 +455,58 @@ fn wasm_slot_loop<
     opt: Opt,
 ) {
     if S::LANES == 4 {
-        return wasm_slot_loop4::<S, J, W, K, N, T, R>(
-            s, palette, p, joints, weights, at, end, opt,
+        // simd128: each slot's joints and weights of the block sliced once per block
+        // into arrays of four (one range check per slot and block), those references
+        // behind `black_box` so the slot loop stays a loop, and the vertex loop indexing
+        // them with constant lanes: a joint load and a weight broadcast per slot and
+        // vertex, no plane length to load and compare (the per-vertex form below spent
+        // about 17 integer instructions per slot and vertex in V8's code, this one 9).
+        #[inline(always)]
+        fn slot4<S: Simd, J: JointIndex, W: Weight>(
+            s: S,
+            palette: &[JointMatrix],
+            j: J,
+            w: W,
+        ) -> S::M {
+            s.mat_scale(s.mat_load(&palette[j.index()]), w.to_f32())
+        }
+        type Slot<'b, J, W> = (&'b [J; 4], &'b [W; 4]);
+        blocks::<S, J, W, N, T, R>(
+            p,
+            at,
+            end,
+            #[inline(always)]
+            |r, io| {
+                // Slot `k`'s block as arrays of four (`None` never happens: every plane
+                // holds `end` values and the block lies below `end`).
+                let of = |k: usize| -> Option<Slot<'_, J, W>> {
+                    let j = joints.get(k)?.get(r.clone())?.try_into().ok()?;
+                    let w = weights.get(k)?.get(r.clone())?.try_into().ok()?;
+                    Some((j, w))
+                };
+                let Some(first) = of(0) else { return };
+                let mut sl = [first; K];
+                for (k, d) in sl.iter_mut().enumerate().skip(1) {
+                    let Some(e) = of(k) else { return };
+                    *d = e;
+                }
+                let sl: &[Slot<'_, J, W>] = core::hint::black_box(&sl[..]);
+                let c = s.transpose(
+                    #[inline(always)]
+                    |i| {
+                        let i = i & 3;
+                        let (j0, w0) = sl[0];
+                        let mut acc = slot4(s, palette, j0[i], w0[i]);
+                        for &(j, w) in &sl[1..] {
+                            acc = s.mat_add(acc, slot4(s, palette, j[i], w[i]));
+                        }
+                        acc
+                    },
+                );
+                transform::<S, N, T, R>(s, &c, io, opt);
+            },
         );
+        return;
     }
     let (joints, weights) = core::hint::black_box((joints, weights));
     #[inline(always)]
@@ -488,74 +537,6 @@ fn wasm_slot_loop<
                         for (j, w) in joints[1..].iter().zip(&weights[1..]) {
                             acc = s.mat_add(acc, slot(s, palette, j, w, v));
                         }
-                    }
-                    acc
-                },
-            );
-            transform::<S, N, T, R>(s, &c, io, opt);
-        },
-    );
-}
-
-/// [`wasm_slot_loop`] for four lanes (simd128): each slot's joints and weights of the
-/// block sliced once per block into arrays of four (one range check per slot and
-/// block), and those references behind `black_box` so the slot loop stays a loop. The
-/// vertex loop then indexes them with constants: a joint load and a weight broadcast
-/// per slot and vertex, with no plane length to load and compare.
-#[cfg(target_arch = "wasm32")]
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn wasm_slot_loop4<
-    S: Simd,
-    J: JointIndex,
-    W: Weight,
-    const K: usize,
-    const N: bool,
-    const T: bool,
-    const R: bool,
->(
-    s: S,
-    palette: &[JointMatrix],
-    p: &mut Planes<'_, J, W>,
-    joints: &[&[J]],
-    weights: &[&[W]],
-    at: usize,
-    end: usize,
-    opt: Opt,
-) {
-    #[inline(always)]
-    fn slot<S: Simd, J: JointIndex, W: Weight>(s: S, palette: &[JointMatrix], j: J, w: W) -> S::M {
-        s.mat_scale(s.mat_load(&palette[j.index()]), w.to_f32())
-    }
-    type Slot<'b, J, W> = (&'b [J; 4], &'b [W; 4]);
-    blocks::<S, J, W, N, T, R>(
-        p,
-        at,
-        end,
-        #[inline(always)]
-        |r, io| {
-            // Slot `k`'s block as arrays of four (`None` never happens: every plane
-            // holds `end` values and the block lies below `end`).
-            let of = |k: usize| -> Option<Slot<'_, J, W>> {
-                let j = joints.get(k)?.get(r.clone())?.try_into().ok()?;
-                let w = weights.get(k)?.get(r.clone())?.try_into().ok()?;
-                Some((j, w))
-            };
-            let Some(first) = of(0) else { return };
-            let mut sl = [first; K];
-            for (k, d) in sl.iter_mut().enumerate().skip(1) {
-                let Some(e) = of(k) else { return };
-                *d = e;
-            }
-            let sl: &[Slot<'_, J, W>] = core::hint::black_box(&sl[..]);
-            let c = s.transpose(
-                #[inline(always)]
-                |i| {
-                    let i = i & 3;
-                    let (j0, w0) = sl[0];
-                    let mut acc = slot(s, palette, j0[i], w0[i]);
-                    for &(j, w) in &sl[1..] {
-                        acc = s.mat_add(acc, slot(s, palette, j[i], w[i]));
                     }
                     acc
                 },
