@@ -494,6 +494,7 @@ fn wasm_slot_loop<
                 let c = s.transpose(
                     #[inline(always)]
                     |i| {
+                        // `i < 4` for the optimiser: no bounds check on the arrays of four.
                         let i = i & 3;
                         let (j0, w0) = sl[0];
                         let mut acc = slot4(s, palette, j0[i], w0[i]);
