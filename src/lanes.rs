@@ -302,7 +302,7 @@ pub(crate) fn unrolled_slots<const K: usize>(mut f: impl FnMut(usize)) {
 /// the fuzz target, which compares every backend with it, would report such a bug.
 ///
 /// The check per block replaces a clamp per influence: the per-influence work is then
-/// one load of the joint and one multiply-by-48 address computation on the integer
+/// one load of the joint and one multiply-by-64 (a shift) address computation on the integer
 /// units, which are otherwise idle while the vector units blend (computing offsets
 /// with vector instructions and extracting them to addresses cost vector-unit
 /// shuffles instead; see ARCHITECTURE.md).
@@ -420,7 +420,7 @@ mod tests {
         {
             let g = Gather::<Sse2, u16, 2>::new(&pal, &joints).unwrap();
             let slot = |k| core::array::from_fn::<_, 4, _>(|i| g.offset(k, i));
-            assert_eq!(slot(0), [0, 3 * 48, 2 * 48, 48]);
+            assert_eq!(slot(0), [0, 3 * 64, 2 * 64, 64]);
             assert_eq!(slot(1), [0; 4]);
         }
         let joints: [&[u8]; 1] = [&[3, 3, 0, 4]];
@@ -443,8 +443,8 @@ mod tests {
         let g = Gather::<Avx2, u16, 2>::new(&pal, &ok).unwrap();
         let slot =
             |g: &Gather<'_, Avx2, u16, 2>, k| core::array::from_fn::<_, 8, _>(|i| g.offset(k, i));
-        assert_eq!(slot(&g, 0), [0, 1, 2, 3, 3, 2, 1, 0].map(|j| j * 48));
-        assert_eq!(slot(&g, 1), [3, 3, 3, 3, 0, 0, 0, 1].map(|j| j * 48));
+        assert_eq!(slot(&g, 0), [0, 1, 2, 3, 3, 2, 1, 0].map(|j| j * 64));
+        assert_eq!(slot(&g, 1), [3, 3, 3, 3, 0, 0, 0, 1].map(|j| j * 64));
         let bad: [&[u16]; 2] = [&[0, 1, 2, 3, 3, 2, 1, 0], &[3, 3, 3, 3, 0, 0, 4, 1]];
         let g = Gather::<Avx2, u16, 2>::new(&pal, &bad).unwrap();
         assert_eq!(slot(&g, 0), [0; 8]);

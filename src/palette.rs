@@ -12,21 +12,27 @@ pub use crate::dual_quat::DualQuat;
 /// model space, stored as three rows of `[m0, m1, m2, t]`.
 ///
 /// # Layout
-/// `#[repr(C, align(16))]`, 48 bytes, no padding:
+/// `#[repr(C, align(64))]`, 64 bytes, no padding:
 ///
 /// ```text
 /// offset  0: rows[0] = [K00, K01, K02, t0]
 /// offset 16: rows[1] = [K10, K11, K12, t1]
 /// offset 32: rows[2] = [K20, K21, K22, t2]
+/// offset 48:           [  0,   0,   0,  1]   (the affine bottom row; never read)
 /// ```
 ///
-/// so `x' = K·x + t` reads row r as the dot product `rows[r] · (x, y, z, 1)`. The
-/// implicit fourth row is `[0, 0, 0, 1]`. Three 16-byte rows are what the SIMD backends
-/// load per influence (one aligned 128-bit load a row; one masked 512-bit load for all
-/// three on AVX-512), and 48 bytes keeps a 64-joint palette at 3 KiB, inside L1.
+/// so `x' = K·x + t` reads row r as the dot product `rows[r] · (x, y, z, 1)`, and the
+/// whole entry is the row-major 4×4 form of the transform. The kernel reads only the
+/// three rows: the fourth is there so an entry is one cache line. With 48-byte entries
+/// a joint's address took a shift and an `lea` on top of the joint load, and a quarter
+/// of the 32-byte row loads split two cache lines; 64-byte aligned entries measured
+/// 1.02–1.16× on the SIMD backends (ARCHITECTURE.md, measured alternatives). A 64-joint
+/// palette is 4 KiB and stays in L1. Build entries with [`JointMatrix::from_rows`],
+/// [`From<Affine3A>`](#impl-From<Affine3A>-for-JointMatrix) or
+/// [`JointMatrix::from_mat4_affine`]; equality compares the three rows.
 ///
 /// The type is [`bytemuck::Pod`], so a palette can be uploaded, memory-mapped or cast
-/// to `&[f32]` (12 floats per joint) without copying.
+/// to `&[f32]` (16 floats per joint, row-major 4×4) without copying.
 ///
 /// ```
 /// use glam::{Affine3A, Quat, Vec3};
@@ -36,25 +42,38 @@ pub use crate::dual_quat::DualQuat;
 /// assert_eq!(Affine3A::from(k), a);
 /// assert_eq!(k.rows[0][3], 1.0);
 /// ```
-#[repr(C, align(16))]
-#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C, align(64))]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct JointMatrix {
     /// Rows of the 3×4 matrix `[K | t]`; row r is `[K_r0, K_r1, K_r2, t_r]`.
     pub rows: [[f32; 4]; 3],
+    /// `[0, 0, 0, 1]` from every constructor; not read by the kernel.
+    bottom: [f32; 4],
 }
 
-const _: () = assert!(core::mem::size_of::<JointMatrix>() == 48);
-const _: () = assert!(core::mem::align_of::<JointMatrix>() == 16);
+const _: () = assert!(core::mem::size_of::<JointMatrix>() == 64);
+const _: () = assert!(core::mem::align_of::<JointMatrix>() == 64);
+
+/// The affine bottom row every constructor writes.
+const BOTTOM: [f32; 4] = [0.0, 0.0, 0.0, 1.0];
+
+impl PartialEq for JointMatrix {
+    /// The three rows compared (the bottom row, which no constructor sets otherwise,
+    /// is not part of the value).
+    fn eq(&self, other: &Self) -> bool {
+        self.rows == other.rows
+    }
+}
 
 impl JointMatrix {
     /// The identity transform (a joint that has not moved from its bind pose).
     pub const IDENTITY: Self =
-        Self { rows: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]] };
+        Self::from_rows([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]]);
 
-    /// Builds the matrix from its rows.
+    /// Builds the matrix from its rows (the bottom row `[0, 0, 0, 1]` is implied).
     #[inline]
     pub const fn from_rows(rows: [[f32; 4]; 3]) -> Self {
-        Self { rows }
+        Self { rows, bottom: BOTTOM }
     }
 
     /// Applies the matrix to a point in the kernel's arithmetic order (step 3 of
@@ -91,13 +110,11 @@ impl From<Affine3A> for JointMatrix {
     #[inline]
     fn from(a: Affine3A) -> Self {
         let (m, t) = (a.matrix3, a.translation);
-        Self {
-            rows: [
-                [m.x_axis.x, m.y_axis.x, m.z_axis.x, t.x],
-                [m.x_axis.y, m.y_axis.y, m.z_axis.y, t.y],
-                [m.x_axis.z, m.y_axis.z, m.z_axis.z, t.z],
-            ],
-        }
+        Self::from_rows([
+            [m.x_axis.x, m.y_axis.x, m.z_axis.x, t.x],
+            [m.x_axis.y, m.y_axis.y, m.z_axis.y, t.y],
+            [m.x_axis.z, m.y_axis.z, m.z_axis.z, t.z],
+        ])
     }
 }
 
@@ -136,7 +153,7 @@ impl JointMatrix {
     #[inline]
     pub fn from_mat4_affine(m: &Mat4) -> Self {
         let r = |i: usize| [m.x_axis[i], m.y_axis[i], m.z_axis[i], m.w_axis[i]];
-        Self { rows: [r(0), r(1), r(2)] }
+        Self::from_rows([r(0), r(1), r(2)])
     }
 }
 
@@ -224,8 +241,13 @@ mod tests {
     fn identity_is_default_and_pod() {
         assert_eq!(JointMatrix::default(), JointMatrix::from(Affine3A::IDENTITY));
         let floats: &[f32] = bytemuck::cast_slice(core::slice::from_ref(&JointMatrix::IDENTITY));
-        assert_eq!(floats.len(), 12);
+        assert_eq!(floats.len(), 16);
         assert_eq!(floats[5], 1.0);
+        // The row-major 4×4 form: the bottom row is the affine one.
+        assert_eq!(floats[12..], [0.0, 0.0, 0.0, 1.0]);
+        let mut other = JointMatrix::IDENTITY;
+        bytemuck::cast_slice_mut::<JointMatrix, f32>(core::slice::from_mut(&mut other))[12] = 7.0;
+        assert_eq!(other, JointMatrix::IDENTITY, "the bottom row is not part of the value");
         assert_eq!(JointMatrix::IDENTITY.to_array()[10], 1.0);
     }
 }

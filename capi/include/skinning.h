@@ -88,7 +88,8 @@
 #define SKINNING_MAX_INFLUENCES 8
 
 /**
- * 12 floats, three rows `[m0, m1, m2, t]`: the layout of `skinning_joint_matrix`.
+ * 12 floats, three rows `[m0, m1, m2, t]`: the rows of a `skinning_joint_matrix`,
+ * without its bottom row.
  */
 #define SKINNING_LAYOUT_ROWS_3X4 1
 
@@ -162,7 +163,7 @@
 
 /**
  * A pointer is not aligned for its element type: 2 bytes for `uint16_t`, 4 for
- * `float`, 16 for `skinning_joint_matrix` and `skinning_dual_quat` (`argument`;
+ * `float`, 64 for `skinning_joint_matrix`, 16 for `skinning_dual_quat` (`argument`;
  * `expected` the alignment, `found` the address modulo it).
  */
 #define SKINNING_ERROR_MISALIGNED 2
@@ -606,13 +607,20 @@ typedef struct skinning_matrices_mut {
 
 /**
  * One LBS palette entry, the kernel's layout: the skinning matrix `K = C·B⁻¹` as three
- * rows `[K_r0, K_r1, K_r2, t_r]` (x' = row · (x, y, z, 1)); 48 bytes, 16-byte aligned.
+ * rows `[K_r0, K_r1, K_r2, t_r]` (x' = row · (x, y, z, 1)), then the affine bottom row;
+ * 64 bytes (one cache line), 64-byte aligned: allocate palettes with
+ * `aligned_alloc(64, …)` or declare them with this type.
  */
-typedef struct SKINNING_ALIGNED(16) skinning_joint_matrix {
+typedef struct SKINNING_ALIGNED(64) skinning_joint_matrix {
     /**
      * Row r is `[K_r0, K_r1, K_r2, t_r]`.
      */
     float rows[3][4];
+    /**
+     * `0 0 0 1` when the library writes it; never read (it makes an entry one cache
+     * line, so no palette load splits two).
+     */
+    float bottom[4];
 } skinning_joint_matrix;
 
 /**

@@ -45,12 +45,14 @@
 //!
 //! # Layouts
 //! - The palette is the kernel's own element type: `skinning_joint_matrix` (3×4
-//!   row-major, `[m0, m1, m2, t]` per row, 48 bytes) for LBS, `skinning_dual_quat`
-//!   (`real[x, y, z, w]` then `dual[x, y, z, w]`, 32 bytes) for DQS, both 16-byte
-//!   aligned (the header declares the alignment; a misaligned pointer is refused).
+//!   row-major, `[m0, m1, m2, t]` per row, then the affine bottom row `0 0 0 1` that is
+//!   never read: 64 bytes, 64-byte aligned, one cache line) for LBS,
+//!   `skinning_dual_quat` (`real[x, y, z, w]` then `dual[x, y, z, w]`, 32 bytes,
+//!   16-byte aligned) for DQS (the header declares the alignments; a misaligned
+//!   pointer is refused).
 //! - Matrices going into and out of the palette computation (inverse binds, locals, the
 //!   root, the world transforms) come in either layout, chosen per argument:
-//!   `SKINNING_LAYOUT_ROWS_3X4` (the 12 floats of a `skinning_joint_matrix`) or
+//!   `SKINNING_LAYOUT_ROWS_3X4` (12 floats, the three rows of a `skinning_joint_matrix`) or
 //!   `SKINNING_LAYOUT_COLUMNS_4X4` (16 floats, column-major: glTF, OpenGL, glam's
 //!   `Mat4`; the bottom row is ignored on input and written as `0 0 0 1`).
 //! - Parents are `uint16_t` with `SKINNING_NO_PARENT` (`0xFFFF`) for a root: an ozz or

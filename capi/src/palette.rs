@@ -12,7 +12,8 @@ use crate::status::{Failure, Fault, entry, skinning_error_info, skinning_status}
 /// How the floats of one matrix are laid out in memory: `SKINNING_LAYOUT_ROWS_3X4` or
 /// `SKINNING_LAYOUT_COLUMNS_4X4`.
 pub type skinning_matrix_layout = i32;
-/// 12 floats, three rows `[m0, m1, m2, t]`: the layout of `skinning_joint_matrix`.
+/// 12 floats, three rows `[m0, m1, m2, t]`: the rows of a `skinning_joint_matrix`,
+/// without its bottom row.
 pub const SKINNING_LAYOUT_ROWS_3X4: i32 = 1;
 /// 16 floats, four columns (glTF, OpenGL, glam `Mat4`): `m00 m10 m20 m30, m01 ...,
 /// t0 t1 t2 1`. Read: the bottom row is ignored (an affine matrix's is `0 0 0 1`).

@@ -39,12 +39,17 @@ pub type skinning_flags = u32;
 pub const SKINNING_FLAG_RENORMALIZE: u32 = 1;
 
 /// One LBS palette entry, the kernel's layout: the skinning matrix `K = C·B⁻¹` as three
-/// rows `[K_r0, K_r1, K_r2, t_r]` (x' = row · (x, y, z, 1)); 48 bytes, 16-byte aligned.
-#[repr(C, align(16))]
+/// rows `[K_r0, K_r1, K_r2, t_r]` (x' = row · (x, y, z, 1)), then the affine bottom row;
+/// 64 bytes (one cache line), 64-byte aligned: allocate palettes with
+/// `aligned_alloc(64, …)` or declare them with this type.
+#[repr(C, align(64))]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct skinning_joint_matrix {
     /// Row r is `[K_r0, K_r1, K_r2, t_r]`.
     pub rows: [[f32; 4]; 3],
+    /// `0 0 0 1` when the library writes it; never read (it makes an entry one cache
+    /// line, so no palette load splits two).
+    pub bottom: [f32; 4],
 }
 
 /// One DQS palette entry, the kernel's layout: the rotation quaternion `real` and

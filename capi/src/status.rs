@@ -22,7 +22,7 @@ pub const SKINNING_OK: i32 = 0;
 /// is accepted wherever its length is 0, and where a stream is optional.
 pub const SKINNING_ERROR_NULL_POINTER: i32 = 1;
 /// A pointer is not aligned for its element type: 2 bytes for `uint16_t`, 4 for
-/// `float`, 16 for `skinning_joint_matrix` and `skinning_dual_quat` (`argument`;
+/// `float`, 64 for `skinning_joint_matrix`, 16 for `skinning_dual_quat` (`argument`;
 /// `expected` the alignment, `found` the address modulo it).
 pub const SKINNING_ERROR_MISALIGNED: i32 = 2;
 /// A size overflows: `count × element size` does not fit the address space for a

@@ -77,6 +77,17 @@ static int same_bits(const void *a, const void *b, size_t floats) {
     return memcmp(a, b, floats * sizeof(float)) == 0;
 }
 
+/* A palette against Rust's rows (12 floats a joint): the same bits in every row, and
+   the bottom row the library writes, 0 0 0 1. */
+static int same_palette(const skinning_joint_matrix *p, const float *rows, size_t joints) {
+    static const float bottom[4] = {0.0f, 0.0f, 0.0f, 1.0f};
+    size_t j;
+    for (j = 0; j < joints; j++)
+        if (!same_bits(p[j].rows, rows + 12 * j, 12) || !same_bits(p[j].bottom, bottom, 4))
+            return 0;
+    return 1;
+}
+
 /* ---- the mesh ------------------------------------------------------------------ */
 
 typedef struct {
@@ -190,7 +201,7 @@ static void palette_tests(const skeleton *s) {
                 st = skinning_palette_compute(s->parents, s->joints, ibm, lcm, s->root[lc], wdm,
                                               palette, s->joints, &info);
                 CHECK(st == SKINNING_OK, "palette_compute: %s", info.message);
-                CHECK(same_bits(palette, s->palette, 12 * s->joints),
+                CHECK(same_palette(palette, s->palette, s->joints),
                       "palette (inverse binds %d, locals %d, world %d) differs from Rust", ib, lc,
                       wd);
                 CHECK(same_bits(world, s->world[wd], floats[wd] * s->joints),
@@ -209,12 +220,12 @@ static void palette_tests(const skeleton *s) {
         src.count = s->joints;
         src.layout = SKINNING_LAYOUT_COLUMNS_4X4;
         st = skinning_palette_from_matrices(src, palette2, s->joints, &info);
-        CHECK(st == SKINNING_OK && same_bits(palette2, s->palette, 12 * s->joints),
+        CHECK(st == SKINNING_OK && same_palette(palette2, s->palette, s->joints),
               "palette_from_matrices (columns)");
         src.data = s->palette;
         src.layout = SKINNING_LAYOUT_ROWS_3X4;
         st = skinning_palette_from_matrices(src, palette2, s->joints, &info);
-        CHECK(st == SKINNING_OK && same_bits(palette2, s->palette, 12 * s->joints),
+        CHECK(st == SKINNING_OK && same_palette(palette2, s->palette, s->joints),
               "palette_from_matrices (rows)");
     }
     st = skinning_dual_quats_from_matrices(palette, s->joints, dual, s->joints, &info);
@@ -468,11 +479,11 @@ static void error_tests(const mesh *m, const skeleton *s, const skin_case *c, fl
     st = skinning_palette_compute(NULL, jc, ibm, lcm, NULL, wdm, palette2, jc, &info);
     expect("palette_compute, parents NULL", st, &info, SKINNING_ERROR_NULL_POINTER);
 
-    /* Misaligned: the palette (16 bytes) and a uint16_t joint plane. */
+    /* Misaligned: the palette (64 bytes) and a uint16_t joint plane. */
     st = skinning_skin_lbs((const skinning_joint_matrix *)((const char *)palette + 4), jc, &infl,
                            &in, &out, SKINNING_BACKEND_AUTO, 0, &info);
     expect("skin, palette + 4 bytes", st, &info, SKINNING_ERROR_MISALIGNED);
-    CHECK(info.expected == 16 && info.found == 4, "alignment %zu, offset %zu", info.expected,
+    CHECK(info.expected == 64 && info.found == 4, "alignment %zu, offset %zu", info.expected,
           info.found);
     {
         skinning_influences_desc bad = d;

@@ -7,7 +7,7 @@
 #include <cstring>
 #include <type_traits>
 
-static_assert(sizeof(skinning_joint_matrix) == 48 && alignof(skinning_joint_matrix) == 16,
+static_assert(sizeof(skinning_joint_matrix) == 64 && alignof(skinning_joint_matrix) == 64,
               "the kernel's palette element");
 static_assert(sizeof(skinning_dual_quat) == 32 && alignof(skinning_dual_quat) == 16,
               "the DQS palette element");

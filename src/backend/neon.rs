@@ -166,7 +166,7 @@ impl Simd for Neon {
         i: usize,
     ) -> [float32x4_t; 3] {
         // `ld1` needs no more than `f32` alignment (entries are 16-byte aligned).
-        // SAFETY: `Gather` guarantees the offset addresses a whole 48-byte palette entry,
+        // SAFETY: `Gather` guarantees the offset addresses a whole 64-byte palette entry,
         // so the three 4-float rows at +0, +16 and +32 bytes are in bounds.
         unsafe {
             let m = g.palette().as_ptr().cast::<u8>().add(g.offset(k, i)).cast::<f32>();

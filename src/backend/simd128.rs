@@ -143,7 +143,7 @@ impl Simd for Simd128 {
         i: usize,
     ) -> [v128; 3] {
         // `v128_load` has no alignment requirement.
-        // SAFETY: `Gather` guarantees the offset addresses a whole 48-byte palette entry,
+        // SAFETY: `Gather` guarantees the offset addresses a whole 64-byte palette entry,
         // so the three 16-byte rows at +0, +16 and +32 bytes are in bounds.
         unsafe {
             let m = g.palette().as_ptr().cast::<u8>().add(g.offset(k, i));

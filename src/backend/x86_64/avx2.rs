@@ -75,8 +75,8 @@ fn block_entries<J: JointIndex, const K: usize>(
     k: usize,
     i: usize,
 ) -> [__m256; 3] {
-    // SAFETY: `Gather` guarantees each offset addresses a whole 48-byte entry inside the
-    // palette (16-byte aligned: row 2 loads aligned); the token proves AVX.
+    // SAFETY: `Gather` guarantees each offset addresses a whole 64-byte entry inside the
+    // palette (64-byte aligned: row 2 loads aligned); the token proves AVX.
     unsafe {
         let (lo, hi) = (super::opaque_entry_ptr(g, k, i), super::opaque_entry_ptr(g, k, i + 4));
         let r2 = _mm256_insertf128_ps::<1>(
@@ -208,8 +208,8 @@ impl Simd for Avx2 {
         k: usize,
         i: usize,
     ) -> (__m256, __m128) {
-        // SAFETY: `Gather` guarantees the offset addresses a whole 48-byte entry inside
-        // the palette (16-byte aligned); the token proves AVX.
+        // SAFETY: `Gather` guarantees the offset addresses a whole 64-byte entry inside
+        // the palette (64-byte aligned); the token proves AVX.
         unsafe {
             let m = super::entry_ptr(g, k, i);
             (_mm256_loadu_ps(m), _mm_load_ps(m.add(8)))

@@ -69,8 +69,8 @@ fn palette_entry<J: JointIndex, const K: usize>(
     opaque: bool,
 ) -> __m512 {
     let m = if opaque { super::opaque_entry_ptr(g, k, i) } else { super::entry_ptr(g, k, i) };
-    // SAFETY: `Gather` guarantees the offset addresses a whole 48-byte entry inside the
-    // palette; the mask reads exactly those 12 floats. The token proves AVX-512F.
+    // SAFETY: `Gather` guarantees the offset addresses a whole 64-byte entry inside the
+    // palette; the mask reads its 12 matrix floats. The token proves AVX-512F.
     unsafe { _mm512_maskz_loadu_ps(0x0fff, m) }
 }
 
@@ -139,8 +139,8 @@ impl Simd for Avx512 {
     }
     #[inline(always)]
     fn mat_load(self, m: &JointMatrix) -> __m512 {
-        // SAFETY: the mask selects the 12 floats (48 bytes) of `m`; masked-off lanes
-        // are not read and cannot fault. The token proves AVX-512F.
+        // SAFETY: the mask selects the 12 matrix floats (48 bytes) of `m`; masked-off
+        // lanes are not read and cannot fault. The token proves AVX-512F.
         unsafe { _mm512_maskz_loadu_ps(0x0fff, m.rows[0].as_ptr()) }
     }
     const UNCHECKED_GATHER: bool = true;
