@@ -70,8 +70,8 @@ fn palette_entry<J: JointIndex, const K: usize>(
 ) -> __m512 {
     let m = if opaque { super::opaque_entry_ptr(g, k, i) } else { super::entry_ptr(g, k, i) };
     // SAFETY: `Gather` guarantees the offset addresses a whole 64-byte entry inside the
-    // palette; the mask reads its 12 matrix floats. The token proves AVX-512F.
-    unsafe { _mm512_maskz_loadu_ps(0x0fff, m) }
+    // palette, 64-byte aligned. The token proves AVX-512F.
+    unsafe { _mm512_load_ps(m) }
 }
 
 impl Simd for Avx512 {
@@ -139,9 +139,9 @@ impl Simd for Avx512 {
     }
     #[inline(always)]
     fn mat_load(self, m: &JointMatrix) -> __m512 {
-        // SAFETY: the mask selects the 12 matrix floats (48 bytes) of `m`; masked-off
-        // lanes are not read and cannot fault. The token proves AVX-512F.
-        unsafe { _mm512_maskz_loadu_ps(0x0fff, m.rows[0].as_ptr()) }
+        // SAFETY: `m` is a whole 64-byte entry, 64-byte aligned (its type's alignment),
+        // read through a pointer to all of it. The token proves AVX-512F.
+        unsafe { _mm512_load_ps(core::ptr::from_ref(m).cast::<f32>()) }
     }
     const UNCHECKED_GATHER: bool = true;
     #[inline(always)]
