@@ -18,18 +18,19 @@ pub use crate::dual_quat::DualQuat;
 /// offset  0: rows[0] = [K00, K01, K02, t0]
 /// offset 16: rows[1] = [K10, K11, K12, t1]
 /// offset 32: rows[2] = [K20, K21, K22, t2]
-/// offset 48:           [  0,   0,   0,  1]   (the affine bottom row; never read)
+/// offset 48:           [  0,   0,   0,  1]   (the affine bottom row; never used)
 /// ```
 ///
 /// so `x' = K·x + t` reads row r as the dot product `rows[r] · (x, y, z, 1)`, and the
-/// whole entry is the row-major 4×4 form of the transform. The kernel reads only the
-/// three rows: the fourth is there so an entry is one cache line. With 48-byte entries
+/// whole entry is the row-major 4×4 form of the transform. The kernel uses only the
+/// three rows (AVX-512 loads the whole line and drops the fourth): the fourth is there
+/// so an entry is one cache line. With 48-byte entries
 /// a joint's address took a shift and an `lea` on top of the joint load, and a quarter
 /// of the 32-byte row loads split two cache lines; 64-byte aligned entries measured
-/// 1.02–1.16× on the SIMD backends (ARCHITECTURE.md, measured alternatives). A 64-joint
+/// 1.01–1.16× on AVX2 and AVX-512 (ARCHITECTURE.md, measured alternatives). A 64-joint
 /// palette is 4 KiB and stays in L1. Build entries with [`JointMatrix::from_rows`],
-/// [`From<Affine3A>`](#impl-From<Affine3A>-for-JointMatrix) or
-/// [`JointMatrix::from_mat4_affine`]; equality compares the three rows.
+/// `From<Affine3A>` or [`JointMatrix::from_mat4_affine`]; equality compares the three
+/// rows.
 ///
 /// The type is [`bytemuck::Pod`], so a palette can be uploaded, memory-mapped or cast
 /// to `&[f32]` (16 floats per joint, row-major 4×4) without copying.
@@ -47,7 +48,7 @@ pub use crate::dual_quat::DualQuat;
 pub struct JointMatrix {
     /// Rows of the 3×4 matrix `[K | t]`; row r is `[K_r0, K_r1, K_r2, t_r]`.
     pub rows: [[f32; 4]; 3],
-    /// `[0, 0, 0, 1]` from every constructor; not read by the kernel.
+    /// `[0, 0, 0, 1]` from every constructor; not used by the kernel.
     bottom: [f32; 4],
 }
 

@@ -14,11 +14,13 @@
 # AB_PAIR=1 (with `q`): old runs u16 joints + f32 weights (the u16n weights dequantised),
 # new runs u8 joints + u16n weights: the two type pairs side by side, same bits.
 # AB_BOUNDS=1: both revisions also compute the box of the positions (`with_bounds`).
+# AB_NOBITS=1: skip the bit check (for an experiment that changes the arithmetic on
+# purpose, such as a fused multiply-add blend; never for a change to keep).
 # AB_VB=1: both revisions skin into a packed interleaved vertex buffer (`skin_vertex_buffer`,
 # u16 joints and f32 weights) instead of output planes.
 # LAYOUT: staggered (planes 340 bytes apart modulo 4 KiB) or aligned (every plane at
 # the same page offset). The run is pinned with `taskset -c 1` when taskset exists.
-# Every cell checks that both revisions give the same bits before it is timed; a
+# Every cell checks that both revisions give the same bits before it is timed (unless AB_NOBITS); a
 # ratio is new ÷ old, the median of per-round ratios (the order alternates per round).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)

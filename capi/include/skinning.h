@@ -617,7 +617,7 @@ typedef struct SKINNING_ALIGNED(64) skinning_joint_matrix {
      */
     float rows[3][4];
     /**
-     * `0 0 0 1` when the library writes it; never read (it makes an entry one cache
+     * `0 0 0 1` when the library writes it; never used (it makes an entry one cache
      * line, so no palette load splits two).
      */
     float bottom[4];

@@ -46,7 +46,7 @@
 //! # Layouts
 //! - The palette is the kernel's own element type: `skinning_joint_matrix` (3×4
 //!   row-major, `[m0, m1, m2, t]` per row, then the affine bottom row `0 0 0 1` that is
-//!   never read: 64 bytes, 64-byte aligned, one cache line) for LBS,
+//!   never used: 64 bytes, 64-byte aligned, one cache line) for LBS,
 //!   `skinning_dual_quat` (`real[x, y, z, w]` then `dual[x, y, z, w]`, 32 bytes,
 //!   16-byte aligned) for DQS (the header declares the alignments; a misaligned
 //!   pointer is refused).

@@ -47,7 +47,7 @@ pub const SKINNING_FLAG_RENORMALIZE: u32 = 1;
 pub struct skinning_joint_matrix {
     /// Row r is `[K_r0, K_r1, K_r2, t_r]`.
     pub rows: [[f32; 4]; 3],
-    /// `0 0 0 1` when the library writes it; never read (it makes an entry one cache
+    /// `0 0 0 1` when the library writes it; never used (it makes an entry one cache
     /// line, so no palette load splits two).
     pub bottom: [f32; 4],
 }

@@ -259,7 +259,9 @@ fn main() {
                 let v1 = d.vb.clone();
                 old::run(bold, &ro, &mut d, nrm, q_old, 1);
                 let a2: Vec<u32> = d.buf[6 * d.stride..].iter().map(|f| f.to_bits()).collect();
-                assert!(a1 == a2 && v1 == d.vb, "outputs differ {bn} K={k}");
+                // AB_NOBITS: an experiment that changes the bits on purpose (ab.sh).
+                let check = std::env::var_os("AB_NOBITS").is_none();
+                assert!(!check || (a1 == a2 && v1 == d.vb), "outputs differ {bn} K={k}");
                 // reps for ~2 ms
                 let t = new::run(bnew, &rn, &mut d, nrm, q, 3);
                 let reps = ((0.002 / (t / 3.0)) as usize).max(1);

@@ -224,7 +224,8 @@ fn measure(
         Streams::Pn => "P+N",
         Streams::Pnt => "P+N+T",
     };
-    let label = format!("{}k, K={slots}, {s}", n / 1000);
+    let size = if n % 1000 == 0 { format!("{}k", n / 1000) } else { n.to_string() };
+    let label = format!("{size}, K={slots}, {s}");
     Measured { label, contenders, rates }
 }
 
@@ -305,13 +306,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let mut rounds = 31;
     let mut cpu = None;
+    let mut scale = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--rounds" => rounds = args.next().and_then(|v| v.parse().ok()).ok_or("--rounds N")?,
             "--cpu" => cpu = Some(args.next().and_then(|v| v.parse().ok()).ok_or("--cpu N")?),
+            "--vertices" => {
+                scale = Some(args.next().and_then(|v| v.parse().ok()).ok_or("--vertices N")?)
+            }
             "-h" | "--help" => {
-                println!("usage: skinning-ozz-cpp [--rounds N (≥ 9)] [--cpu N]");
+                println!("usage: skinning-ozz-cpp [--rounds N (≥ 9)] [--cpu N] [--vertices N]");
+                println!("  --vertices N: the 10k cells run N vertices (the 100k cell 10·N)");
                 return Ok(());
             }
             other => return Err(format!("unknown argument {other:?} (try --help)").into()),
@@ -368,6 +374,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let started = Instant::now();
     let mut results = Vec::new();
     for (n, slots, streams) in CONFIGS {
+        let n: usize = scale.map_or(n, |v: usize| v * (n / 10_000));
         let m = measure(n, slots, streams, &contenders, rounds);
         eprintln!("  {}", m.label);
         results.push(m);

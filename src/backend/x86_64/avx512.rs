@@ -1,5 +1,6 @@
-//! AVX-512F: 16 lanes. The blended matrix is one `__m512` (12 floats and 4 zero lanes,
-//! filled by one masked load per influence); a block's sixteen matrices are transposed
+//! AVX-512F: 16 lanes. The blended matrix is one `__m512` (its 12 floats and, blended
+//! along and never used, the entry's bottom row: one aligned load of the 64-byte entry
+//! per influence); a block's sixteen matrices are transposed
 //! in two stages: in-lane 4×4 unpacks within groups of four vertices, then 128-bit
 //! block shuffles across the groups. From six slots on the block is blended slot by
 //! slot (`Simd::blend`).
