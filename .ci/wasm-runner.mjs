@@ -1,7 +1,7 @@
 // Cargo runner for wasm32-wasip1 test binaries on Node 20 (`node:wasi`, preview1).
 //
 //   CARGO_TARGET_WASM32_WASIP1_RUNNER="node --no-warnings $PWD/.ci/wasm-runner.mjs"
-//   (.ci/wasm sets it to .ci/wasm-run, which calls this and retries once on a Node crash)
+//   (.ci/wasm sets it to .ci/wasm-run, which calls this and retries up to twice on a Node crash)
 //
 // Cargo calls it as `runner <binary.wasm> <libtest args…>` from the package root.
 // - argv: the .wasm path as argv[0], then libtest's arguments (--nocapture, filters…).
