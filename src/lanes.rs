@@ -302,8 +302,8 @@ pub(crate) fn unrolled_slots<const K: usize>(mut f: impl FnMut(usize)) {
 /// the fuzz target, which compares every backend with it, would report such a bug.
 ///
 /// The check per block replaces a clamp per influence: the per-influence work is then
-/// one load of the joint and one multiply-by-64 (a shift) address computation on the integer
-/// units, which are otherwise idle while the vector units blend (computing offsets
+/// one load of the joint and one shift (×64) for the address on the integer units,
+/// which are otherwise idle while the vector units blend (computing offsets
 /// with vector instructions and extracting them to addresses cost vector-unit
 /// shuffles instead; see ARCHITECTURE.md).
 pub(crate) struct Gather<'p, S, J, const K: usize, E = JointMatrix> {

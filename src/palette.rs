@@ -24,13 +24,12 @@ pub use crate::dual_quat::DualQuat;
 /// so `x' = K·x + t` reads row r as the dot product `rows[r] · (x, y, z, 1)`, and the
 /// whole entry is the row-major 4×4 form of the transform. The kernel uses only the
 /// three rows (AVX-512 loads the whole line and drops the fourth): the fourth is there
-/// so an entry is one cache line. With 48-byte entries
-/// a joint's address took a shift and an `lea` on top of the joint load, and a quarter
-/// of the 32-byte row loads split two cache lines; 64-byte aligned entries measured
-/// 1.01–1.16× on AVX2 and AVX-512 (ARCHITECTURE.md, measured alternatives). A 64-joint
-/// palette is 4 KiB and stays in L1. Build entries with [`JointMatrix::from_rows`],
-/// `From<Affine3A>` or [`JointMatrix::from_mat4_affine`]; equality compares the three
-/// rows.
+/// so an entry is one cache line. With 48-byte entries a joint's address took a shift
+/// and an `lea` on top of the joint load, and a quarter of the 32-byte row loads split
+/// two cache lines; 64-byte aligned entries measured 1.01–1.16× on AVX2 and AVX-512
+/// (ARCHITECTURE.md, measured alternatives). A 64-joint palette is 4 KiB and stays in
+/// L1. Build entries with [`JointMatrix::from_rows`], `From<Affine3A>` or
+/// [`JointMatrix::from_mat4_affine`]; equality compares the three rows.
 ///
 /// The type is [`bytemuck::Pod`], so a palette can be uploaded, memory-mapped or cast
 /// to `&[f32]` (16 floats per joint, row-major 4×4) without copying.

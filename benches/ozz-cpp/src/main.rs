@@ -306,7 +306,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let mut rounds = 31;
     let mut cpu = None;
-    let mut scale = None;
+    let mut scale: Option<usize> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -374,7 +374,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let started = Instant::now();
     let mut results = Vec::new();
     for (n, slots, streams) in CONFIGS {
-        let n: usize = scale.map_or(n, |v: usize| v * (n / 10_000));
+        let n = scale.map_or(n, |v| v * (n / 10_000));
         let m = measure(n, slots, streams, &contenders, rounds);
         eprintln!("  {}", m.label);
         results.push(m);
